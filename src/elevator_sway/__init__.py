@@ -1,0 +1,1 @@
+"""elevator-sway: horizontal vibration of a high-speed elevator under building sway."""

@@ -1,0 +1,239 @@
+"""Guide rail: a multi-span Euler-Bernoulli beam on elastic brackets, in modal coordinates (MODEL.md §6).
+
+The rail spans z in [0, H] with free ends and rests only on brackets at
+z_j = H - (j - 1) l_span. It is meshed with Hermite cubic beam elements
+(``rail_elements_per_span`` per span, the bottom overhang proportionally), the
+bracket springs are added to the stiffness, and the free-free modes with the
+brackets included are computed once and mass-normalised. Mode shapes are
+evaluated at any height with the element's Hermite interpolation.
+
+Residual flexibility: the dropped modes (n > n_rail_modes) still carry the
+rail's static flexibility. :func:`rail_model` returns, per element, the 4x4
+block of the residual flexibility matrix R = K^-1 - Phi Omega^-2 Phi^T so
+that R(z, z) at a shoe, and the static response of the dropped modes to the
+bracket motion, can be added at run time. Modal part + residual part gives the
+exact static deflection of the finite-element rail for any number of kept modes.
+
+Degree-of-freedom order: node i (ascending z) has w at 2 i and dw/dz at 2 i + 1.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numba import njit
+
+from .building import mode_shape
+
+__all__ = ["RailModel", "rail_model", "bracket_heights", "rail_mesh", "beam_matrices", "mode_shape_at",
+           "hermite_weights", "modal_values", "static_deflection_fe"]
+
+
+def bracket_heights(H: float, l_span: float) -> np.ndarray:
+    """Bracket heights z_j = H - (j - 1) l_span, j = 1 ... floor(H / l_span) + 1, top first [m]."""
+    n_b = int(math.floor(H / l_span + 1e-9)) + 1
+    return H - l_span * np.arange(n_b)
+
+
+def rail_mesh(H: float, l_span: float, elements_per_span: int) -> np.ndarray:
+    """Node heights (ascending, from 0 to H) of the Hermite mesh; every bracket is a node [m]."""
+    zb = bracket_heights(H, l_span)[::-1]  # ascending
+    overhang = zb[0]
+    nodes = [0.0] if overhang > 1e-9 else []
+    if overhang > 1e-9:
+        n_oh = max(1, int(math.ceil(elements_per_span * overhang / l_span - 1e-9)))
+        nodes += list(np.linspace(0.0, overhang, n_oh + 1)[1:])
+    else:
+        nodes = [zb[0]]
+    for a, b in zip(zb[:-1], zb[1:]):
+        nodes += list(np.linspace(a, b, elements_per_span + 1)[1:])
+    return np.array(nodes)
+
+
+def beam_matrices(node_z: np.ndarray, EI: float, rho_A: float) -> tuple[np.ndarray, np.ndarray]:
+    """Assembled Hermite-element stiffness [N/m, N, N.m] and consistent mass [kg, kg.m, kg.m2] matrices."""
+    n_dof = 2 * node_z.size
+    K = np.zeros((n_dof, n_dof))
+    M = np.zeros((n_dof, n_dof))
+    for e, L in enumerate(np.diff(node_z)):
+        k = EI / L**3 * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L * L, -6 * L, 2 * L * L],
+                                  [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L * L, -6 * L, 4 * L * L]])
+        m = rho_A * L / 420 * np.array([[156, 22 * L, 54, -13 * L], [22 * L, 4 * L * L, 13 * L, -3 * L * L],
+                                        [54, 13 * L, 156, -22 * L], [-13 * L, -3 * L * L, -22 * L, 4 * L * L]])
+        s = slice(2 * e, 2 * e + 4)
+        K[s, s] += k
+        M[s, s] += m
+    return K, M
+
+
+@dataclass(frozen=True)
+class RailModel:
+    """Modal model of one rail (both rails are identical).
+
+    Attributes
+    ----------
+    node_z : (n_nodes,) node heights [m], ascending.
+    bracket_z : (n_b,) bracket heights [m], top first.
+    omega : (n_modes,) circular frequencies of the kept modes [rad/s], ascending.
+    phi : (n_dof, n_modes) mass-normalised mode shapes at the DOFs (w in 1/sqrt(kg), slope in 1/(m sqrt(kg))).
+    bracket_forcing : (n_modes,) b_n = sum_j k_b psi(z_j) phi_n(z_j): modal force per metre of roof sway [N/(m sqrt(kg))].
+    residual_blocks : (n_elem, 4, 4) element blocks of the residual flexibility R [m/N ...].
+    residual_bracket : (n_dof,) static response of the dropped modes to unit roof sway [m/m].
+    omega_all : (n_dof,) all FE frequencies [rad/s] (for reporting the truncation).
+    stiffness, mass : the assembled FE matrices (bracket springs included in stiffness).
+    """
+
+    node_z: np.ndarray
+    bracket_z: np.ndarray
+    omega: np.ndarray
+    phi: np.ndarray
+    bracket_forcing: np.ndarray
+    residual_blocks: np.ndarray
+    residual_bracket: np.ndarray
+    omega_all: np.ndarray
+    stiffness: np.ndarray
+    mass: np.ndarray
+
+    @property
+    def n_modes(self) -> int:
+        return self.omega.size
+
+    def mode_shapes(self, z) -> np.ndarray:
+        """Kept mode shapes at heights ``z``: array (len(z), n_modes) [1/sqrt(kg)]."""
+        return mode_shape_at(self.node_z, self.phi, z)
+
+    def residual_flexibility(self, z) -> np.ndarray:
+        """R(z, z): point flexibility of the dropped modes at heights ``z`` [m/N]."""
+        out = []
+        for zz in np.atleast_1d(z):
+            e, w = _weights_py(self.node_z, float(zz))
+            out.append(w @ self.residual_blocks[e] @ w)
+        return np.array(out)
+
+    def static_flexibility(self, z) -> np.ndarray:
+        """Full static point flexibility at heights ``z`` (modal + residual) [m/N]."""
+        shapes = self.mode_shapes(z)
+        return (shapes**2 / self.omega**2).sum(axis=1) + self.residual_flexibility(z)
+
+
+def _weights_py(node_z: np.ndarray, z: float) -> tuple[int, np.ndarray]:
+    e, n1, n2, n3, n4 = hermite_weights(node_z, z)
+    return e, np.array([n1, n2, n3, n4])
+
+
+@njit(cache=True)
+def hermite_weights(node_z, z):
+    """Element index e and Hermite weights (N1, N2, N3, N4) of height z on the mesh node_z.
+
+    w(z) = N1 w_e + N2 w'_e + N3 w_{e+1} + N4 w'_{e+1}; heights outside the rail clamp to its ends.
+    """
+    n = node_z.size
+    if z <= node_z[0]:
+        e = 0
+    elif z >= node_z[n - 1]:
+        e = n - 2
+    else:
+        lo, hi = 0, n - 1
+        while hi - lo > 1:  # bisection: node_z[lo] <= z < node_z[hi]
+            mid = (lo + hi) // 2
+            if node_z[mid] <= z:
+                lo = mid
+            else:
+                hi = mid
+        e = lo
+    L = node_z[e + 1] - node_z[e]
+    x = (z - node_z[e]) / L
+    if x < 0.0:
+        x = 0.0
+    elif x > 1.0:
+        x = 1.0
+    x2 = x * x
+    x3 = x2 * x
+    return e, 1.0 - 3.0 * x2 + 2.0 * x3, L * (x - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, L * (x3 - x2)
+
+
+@njit(cache=True, fastmath=True)
+def modal_values(phi, e, n1, n2, n3, n4, out):
+    """out[n] = phi_n(z) from the Hermite weights of z on element e (all kept modes)."""
+    r0 = 2 * e
+    for n in range(out.size):
+        out[n] = n1 * phi[r0, n] + n2 * phi[r0 + 1, n] + n3 * phi[r0 + 2, n] + n4 * phi[r0 + 3, n]
+
+
+def mode_shape_at(node_z: np.ndarray, phi: np.ndarray, z) -> np.ndarray:
+    """Mode shapes (columns of ``phi``) Hermite-interpolated at heights ``z``: (len(z), n_modes)."""
+    z = np.atleast_1d(np.asarray(z, dtype=float))
+    out = np.empty((z.size, phi.shape[1]))
+    for i, zz in enumerate(z):
+        e, n1, n2, n3, n4 = hermite_weights(node_z, zz)
+        modal_values(phi, e, n1, n2, n3, n4, out[i])
+    return out
+
+
+@functools.lru_cache(maxsize=16)
+def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes) -> RailModel:
+    node_z = rail_mesh(H, l_span, elements_per_span)
+    K, M = beam_matrices(node_z, E_rail * I_rail, rho_rail)
+    zb = bracket_heights(H, l_span)
+    bracket_nodes = np.array([int(np.argmin(np.abs(node_z - z))) for z in zb])
+    K[2 * bracket_nodes, 2 * bracket_nodes] += k_b
+    w2, vecs = scipy.linalg.eigh(K, M)
+    w2 = np.clip(w2, 0.0, None)
+    n_dof = K.shape[0]
+    if not 1 <= n_modes <= n_dof:
+        raise ValueError(f"n_rail_modes = {n_modes} must lie in [1, {n_dof}] for this rail mesh "
+                         f"({n_dof} degrees of freedom)")
+    # sign convention: positive at the top of the rail's largest component (deterministic shapes)
+    for n in range(n_dof):
+        i = int(np.argmax(np.abs(vecs[0::2, n])))
+        if vecs[2 * i, n] < 0:
+            vecs[:, n] *= -1
+    phi = np.ascontiguousarray(vecs[:, :n_modes])
+    omega = np.sqrt(w2[:n_modes])
+    # bracket excitation: force k_b psi(z_j) per metre of roof sway at each bracket's w-DOF
+    f_bracket = np.zeros(n_dof)
+    f_bracket[2 * bracket_nodes] = k_b * mode_shape(zb, H)
+    bracket_forcing = phi.T @ f_bracket
+    flexibility = np.linalg.inv(K)
+    flexibility = 0.5 * (flexibility + flexibility.T)
+    residual = flexibility - (phi / omega**2) @ phi.T
+    n_elem = node_z.size - 1
+    blocks = np.empty((n_elem, 4, 4))
+    for e in range(n_elem):
+        blocks[e] = residual[2 * e:2 * e + 4, 2 * e:2 * e + 4]
+    residual_bracket = residual @ f_bracket
+    return RailModel(node_z=node_z, bracket_z=zb, omega=omega, phi=phi, bracket_forcing=bracket_forcing,
+                     residual_blocks=np.ascontiguousarray(blocks), residual_bracket=residual_bracket,
+                     omega_all=np.sqrt(w2), stiffness=K, mass=M)
+
+
+def rail_model(params) -> RailModel:
+    """The modal rail model for ``params`` (cached per rail parameter set)."""
+    return _rail_model_cached(params.H, params.l_span, params.rail_elements_per_span, params.E_rail,
+                              params.I_rail, params.rho_rail, params.k_b, params.n_rail_modes)
+
+
+def static_deflection_fe(params, load_z: float, load: float, elements_per_span: int | None = None) -> callable:
+    """Direct FE solve K w = f of the rail under a point load ``load`` [N] at ``load_z`` [m].
+
+    Returns a function z -> w(z) [m] (Hermite interpolation of the solution).
+    ``elements_per_span`` defaults to the model's setting; the load height
+    becomes a mesh node so the solution is exact for the Hermite beam.
+    """
+    eps = elements_per_span or params.rail_elements_per_span
+    node_z = np.unique(np.concatenate([rail_mesh(params.H, params.l_span, eps), [load_z]]))
+    K, _ = beam_matrices(node_z, params.E_rail * params.I_rail, params.rho_rail)
+    for z in bracket_heights(params.H, params.l_span):
+        i = int(np.argmin(np.abs(node_z - z)))
+        K[2 * i, 2 * i] += params.k_b
+    f = np.zeros(K.shape[0])
+    f[2 * int(np.argmin(np.abs(node_z - load_z)))] = load
+    w = np.linalg.solve(K, f)
+
+    def deflection(z):
+        return mode_shape_at(node_z, w[:, None], z)[:, 0]
+
+    return deflection

@@ -1,0 +1,135 @@
+"""Traction rope: an axially moving string of time-varying length (MODEL.md §3).
+
+Lateral displacement u(x, t), x measured down from the sheave, 0 < x < l(t):
+
+    rho (u_tt + 2 v u_xt + v^2 u_xx + a u_x) - d/dx (T u_x) + c (u_t + v u_x) = 0
+    T(x, t) = [m_car + rho (l - x)] (g - a),  u(0, t) = w0(t),  u(l, t) = y_T(t)
+
+With xi = x / l(t) and q(xi, t) = u(x, t) the domain is fixed, [0, 1]:
+
+    rho [ q_tt + (2 v (1-xi)/l) q_xit + (v^2 (1-xi)^2/l^2) q_xixi + ((1-xi)/l)(a - 2 v^2/l) q_xi ]
+      - [ T q_xixi - rho l (g - a) q_xi ] / l^2 + c [ q_t + (v (1-xi)/l) q_xi ] = 0
+
+discretised by central differences on xi_i = i/N. The pair
+T_i q_xixi - rho l (g - a) q_xi is, exactly, the difference of the link
+tensions T_{i+1/2} (q_{i+1} - q_i) - T_{i-1/2} (q_i - q_{i-1}) over h^2, so at
+rest the discrete rope is a symmetric (conservative) chain of links; its last
+link pulls the car with its own (mid-link) tension **[choice: T(1 - h/2)
+instead of T(1), a 0.1 % difference that keeps the rope-car coupling
+conservative]**.
+
+``rho`` here is the equivalent rope, n_ropes * rho_rope.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy import optimize, special
+
+__all__ = ["rope_tension", "transformed_coefficients", "rope_accelerations", "rope_force_on_car",
+           "critical_speed", "string_frequencies", "rope_length_bounds_check"]
+
+
+def rope_tension(xi, l: float, a: float, m_car: float, rho: float, g: float):
+    """T(xi) = [m_car + rho l (1 - xi)] (g - a) [N]."""
+    return (m_car + rho * l * (1.0 - np.asarray(xi, dtype=float))) * (g - a)
+
+
+def transformed_coefficients(xi, l, v, a, m_car, rho, g, c):
+    """Coefficients of the transformed rope equation, solved for q_tt (MODEL.md §3).
+
+    Returns a dict of arrays: q_tt = C_xixi q_xixi + C_xi q_xi + C_xit q_xit + C_t q_t.
+    These are the formulas that :func:`rope_accelerations` discretises.
+    """
+    s = 1.0 - np.asarray(xi, dtype=float)
+    T = (m_car + rho * l * s) * (g - a)
+    return {
+        "C_xixi": T / (rho * l * l) - v * v * s * s / (l * l),
+        "C_xi": -(s / l) * (a - 2.0 * v * v / l) - (g - a) / l - c * v * s / (rho * l),
+        "C_xit": -2.0 * v * s / l,
+        "C_t": -c / rho + 0.0 * s,
+    }
+
+
+@njit(cache=True, fastmath=True)
+def rope_accelerations(X, V, n_seg, q0, q0d, qN, qNd, l, v, a, rho, m_car, g, c, out):
+    """Accelerations of the interior rope nodes q_1 ... q_{N-1} [m/s2] into out[0 : N-1].
+
+    X, V hold q_1 ... q_{N-1} and their rates at indices 0 ... N-2; q0, qN (and
+    their rates q0d, qNd) are the sheave and hitch boundary values [m, m/s].
+    """
+    h = 1.0 / n_seg
+    inv_l = 1.0 / l
+    ga = g - a
+    # q_tt = C_xixi q_xixi + C_xi q_xi + C_xit q_xit + C_t q_t   (transformed_coefficients)
+    for i in range(1, n_seg):
+        s = 1.0 - i * h
+        T = (m_car + rho * l * s) * ga
+        c_xixi = T / (rho * l * l) - v * v * s * s * inv_l * inv_l
+        c_xi = -(s * inv_l) * (a - 2.0 * v * v * inv_l) - ga * inv_l - c * v * s / (rho * l)
+        c_xit = -2.0 * v * s * inv_l
+        qm = q0 if i == 1 else X[i - 2]
+        qp = qN if i == n_seg - 1 else X[i]
+        qdm = q0d if i == 1 else V[i - 2]
+        qdp = qNd if i == n_seg - 1 else V[i]
+        qi = X[i - 1]
+        q_xixi = (qp - 2.0 * qi + qm) / (h * h)
+        q_xi = (qp - qm) / (2.0 * h)
+        q_xit = (qdp - qdm) / (2.0 * h)
+        out[i - 1] = c_xixi * q_xixi + c_xi * q_xi + c_xit * q_xit - (c / rho) * V[i - 1]
+
+
+@njit(cache=True)
+def rope_force_on_car(q_last, qN, n_seg, l, a, rho, m_car, g):
+    """Lateral pull of the last rope link on the car hitch [N]: -T(1 - h/2) (q_N - q_{N-1}) / (l h)."""
+    h = 1.0 / n_seg
+    T_link = (m_car + rho * l * 0.5 * h) * (g - a)
+    return -T_link * (qN - q_last) / (l * h)
+
+
+def critical_speed(l: float, a: float, m_car: float, rho: float, g: float) -> float:
+    """Axial speed at which the rope stops being subcritical, sqrt(T(0) / rho) [m/s].
+
+    T - rho v^2 (1 - xi)^2 > 0 is tightest at the sheave (xi = 0), MODEL.md §3.
+    """
+    return math.sqrt((m_car + rho * l) * (g - a) / rho)
+
+
+def string_frequencies(l: float, m_car: float, rho: float, g: float, n: int = 3) -> np.ndarray:
+    """Exact natural frequencies [Hz] of a fixed-fixed string with tension (m_car + rho (l - x)) g.
+
+    Independent of the discretisation: with s = m_car/rho + l - x, the mode is
+    J0(2 w sqrt(s/g)) and Y0(2 w sqrt(s/g)) combined to vanish at both ends, so w
+    solves J0(a0) Y0(a1) - J0(a1) Y0(a0) = 0 with a = 2 w sqrt(s/g) at s0 = m_car/rho
+    (car) and s1 = s0 + l (sheave).
+    """
+    s0 = m_car / rho
+    s1 = s0 + l
+
+    def det(w):
+        a0, a1 = 2 * w * math.sqrt(s0 / g), 2 * w * math.sqrt(s1 / g)
+        return special.j0(a0) * special.y0(a1) - special.j0(a1) * special.y0(a0)
+
+    # WKB estimate of the spacing: w_k ~ k pi / integral(dx / c(x))
+    travel = 2 * (math.sqrt(s1) - math.sqrt(s0)) / math.sqrt(g)  # integral of dx / sqrt(T / rho)
+    dw = math.pi / travel
+    roots = []
+    w = 0.05 * dw
+    while len(roots) < n:
+        w_next = w + 0.05 * dw
+        if det(w) * det(w_next) < 0:
+            roots.append(optimize.brentq(det, w, w_next, xtol=1e-14))
+        w = w_next
+    return np.array(roots) / (2 * math.pi)
+
+
+def rope_length_bounds_check(l, params) -> None:
+    """Raise ValueError naming ``drive.l`` if any rope length lies outside the hoistway [m]."""
+    arr = np.atleast_1d(np.asarray(l, dtype=float))
+    lo, hi = params.rope_length_min, params.rope_length_max
+    bad = np.flatnonzero(~np.isfinite(arr) | (arr < lo - 1e-9) | (arr > hi + 1e-9))
+    if bad.size:
+        raise ValueError(f"drive.l = {arr[bad[0]]!r} m is outside the hoistway: the rope length must lie in "
+                         f"[{lo:g}, {hi:g}] m (top landing to bottom landing)")

@@ -1,0 +1,321 @@
+"""Time integration of the coupled system: Zhai steps, breakpoint splitting, recording, guards (MODEL.md §9).
+
+:func:`advance` is the compiled inner loop: for each step it predicts the
+state with :func:`elevator_sway.zhai.predict`, evaluates
+:func:`elevator_sway.system.accelerations`, and, when a shoe's approach
+crosses lift-off or plate contact inside the step, splits the step at the
+interpolated crossing (variable-step Zhai, no restart). It records the output
+columns :data:`COLUMNS` every ``record_every`` steps and stops with a status
+code when the state stops being finite or grows beyond physical bounds.
+
+:class:`Solver` drives it chunk by chunk from Python: it samples the inputs
+(sway, drive, actuator) on the step grid, checks them, runs the kernel, and
+turns a bad status into :class:`DivergenceError`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from . import rope, system, zhai
+from .parameters import ParameterError, Parameters
+from .system import S_FORCE, S_MODAL, S_LIFT, S_P, S_PLATE, S_DELTA
+
+__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "stability_bound", "advance"]
+
+COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"]
+           + [f"shoe.F_{s}" for s in system.SHOES] + [f"plate.P_{s}" for s in system.SHOES]
+           + [f"plate.gap_{s}" for s in system.SHOES]
+           + ["drive.l", "drive.v", "drive.a", "building.y_roof", "rope.T_top", "rope.F_car"]
+           + [f"shoe.J_{s}" for s in system.SHOES] + [f"plate.J_{s}" for s in system.SHOES] + ["solver.splits"])
+"""Recorded columns (SI): time [s], rope midpoint [m], car y [m], theta [rad], a_y [m/s2], shoe forces F [N],
+plate forces P [N], plate gaps s [m], rope length l [m], v [m/s], a [m/s2], roof sway [m], rope tension at the
+sheave [N], rope pull on the car [N], cumulative impulses of F and P [N.s], cumulative breakpoint splits."""
+UNITS = (["s", "m", "m", "rad", "m/s2"] + ["N"] * 8 + ["m"] * 4 + ["m", "m/s", "m/s2", "m", "N", "N"]
+         + ["N.s"] * 8 + ["1"])
+N_COLS = len(COLUMNS)
+_C_F, _C_P, _C_GAP, _C_L, _C_JF, _C_JP = 5, 9, 13, 17, 23, 27
+
+# carry vector: values that live across steps besides X, V, A, A_prev
+K_T, K_DTPREV, K_SPLITS, K_STEPS = 0, 1, 2, 3
+K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD = 4, 8, 12, 16, 20
+CARRY_SIZE = 24
+
+STATUS_OK, STATUS_NONFINITE, STATUS_GROWTH = 0, 1, 2
+# physical bounds beyond which a run has diverged, not merely shaken hard
+MAX_CAR_Y, MAX_THETA, MAX_ROPE_Q = 1.0, 0.5, 50.0
+
+
+class DivergenceError(RuntimeError):
+    """The integration became non-finite or left physical bounds (time step too large or unstable input)."""
+
+
+class InputError(ValueError):
+    """An input signal (sway, drive, actuator) that the model cannot accept; names the input."""
+
+
+@njit(cache=True)
+def _input_at(inputs, k, frac, out):
+    for j in range(out.size):
+        out[j] = inputs[k, j] + frac * (inputs[k + 1, j] - inputs[k, j])
+
+
+@njit(cache=True)
+def _record(row, t, X, A, inp, shoes, F_rope, carry, model):
+    N = model.n_seg
+    row[0] = t
+    if N % 2 == 0:
+        row[1] = X[N // 2 - 1]
+    else:
+        row[1] = 0.5 * (X[N // 2 - 1] + X[N // 2])
+    row[2] = X[N - 1]
+    row[3] = X[N]
+    row[4] = A[N - 1]
+    for k in range(4):
+        row[_C_F + k] = shoes[k, S_FORCE]
+        row[_C_P + k] = shoes[k, S_P]
+        row[_C_GAP + k] = model.d0 - shoes[k, S_DELTA]
+        row[_C_JF + k] = carry[K_JF + k]
+        row[_C_JP + k] = carry[K_JP + k]
+    row[_C_L] = inp[2]
+    row[_C_L + 1] = inp[3]
+    row[_C_L + 2] = inp[4]
+    row[_C_L + 3] = inp[0]
+    row[_C_L + 4] = (model.m_car + model.rho * inp[2]) * (model.g - inp[4])
+    row[_C_L + 5] = F_rope
+    row[N_COLS - 1] = carry[K_SPLITS]
+
+
+@njit(cache=True)
+def _check(X, model):
+    s = 0.0
+    for i in range(X.size):
+        s += X[i]
+    if not np.isfinite(s):
+        return STATUS_NONFINITE
+    N = model.n_seg
+    if abs(X[N - 1]) > MAX_CAR_Y or abs(X[N]) > MAX_THETA:
+        return STATUS_GROWTH
+    for i in range(N - 1):
+        if abs(X[i]) > MAX_ROPE_Q:
+            return STATUS_GROWTH
+    return STATUS_OK
+
+
+@njit(cache=True)
+def advance(X, V, A, A_prev, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi, split_min,
+            records):
+    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written).
+
+    ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
+    interpolation inside a step). State arrays and ``carry`` are updated in
+    place; ``shoes`` holds the shoe data of the current state.
+    """
+    n = X.size
+    Xn = np.empty(n)
+    Vn = np.empty(n)
+    An = np.empty(n)
+    phi_up = np.empty(model.n_modes)
+    phi_low = np.empty(model.n_modes)
+    shoes_new = np.empty_like(shoes)
+    inp = np.empty(inputs.shape[1])
+    t0 = carry[K_T]
+    n_rec = 0
+    F_rope = 0.0
+    for k in range(n_steps):
+        done = 0.0  # fraction of this step already taken
+        n_split = 0
+        while done < 1.0:
+            h = (1.0 - done) * dt
+            r = h / carry[K_DTPREV]
+            zhai.predict(X, V, A, A_prev, h, r, psi, phi, Xn, Vn)
+            inp[:] = inputs[k + 1]
+            F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, shoes_new, An)
+            # breakpoints (MODEL.md §9): split at the first lift-off / plate crossing inside the step
+            alpha = 1.0
+            for s in range(4):
+                a1 = zhai.crossing_fraction(carry[K_DMOLD + s], shoes_new[s, S_MODAL], shoes_new[s, S_LIFT])
+                a2 = zhai.crossing_fraction(carry[K_DMOLD + s], shoes_new[s, S_MODAL], shoes_new[s, S_PLATE])
+                alpha = min(alpha, a1, a2)
+            if alpha < 1.0 and n_split < 4 and alpha * h > split_min * dt and (1.0 - alpha) * h > split_min * dt:
+                h = alpha * h
+                r = h / carry[K_DTPREV]
+                zhai.predict(X, V, A, A_prev, h, r, psi, phi, Xn, Vn)
+                _input_at(inputs, k, done + h / dt, inp)
+                F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, shoes_new, An)
+                n_split += 1
+                carry[K_SPLITS] += 1.0
+            # accept (sub)step
+            for s in range(4):
+                carry[K_JF + s] += 0.5 * (carry[K_FPREV + s] + shoes_new[s, S_FORCE]) * h
+                carry[K_JP + s] += 0.5 * (carry[K_PPREV + s] + shoes_new[s, S_P]) * h
+                carry[K_FPREV + s] = shoes_new[s, S_FORCE]
+                carry[K_PPREV + s] = shoes_new[s, S_P]
+                carry[K_DMOLD + s] = shoes_new[s, S_MODAL]
+            for i in range(n):
+                A_prev[i] = A[i]
+                A[i] = An[i]
+                X[i] = Xn[i]
+                V[i] = Vn[i]
+            shoes[:, :] = shoes_new
+            carry[K_DTPREV] = h
+            done += h / dt
+            if done > 1.0 - 1e-12:
+                done = 1.0
+        carry[K_STEPS] += 1.0
+        carry[K_T] = t0 + (k + 1) * dt
+        if (k + 1) % record_every == 0:
+            status = _check(X, model)
+            if status != STATUS_OK:
+                return status, n_rec
+            _record(records[n_rec], carry[K_T], X, A, inputs[k + 1], shoes, F_rope, carry, model)
+            n_rec += 1
+    return STATUS_OK, n_rec
+
+
+InputFn = Callable[[np.ndarray], np.ndarray]
+"""Maps an array of times [s] to an (n, 7) array of inputs in the order of :data:`system.INPUTS`."""
+
+
+def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max: float) -> tuple[float, str]:
+    """Largest stable Zhai step [s] for rope lengths in [l_min, l_max], and what limits it.
+
+    Bounds the highest circular frequency of the discrete system from above:
+    the rope's tridiagonal stiffness by Gershgorin at the shortest rope, the
+    highest kept rail mode, and a shoe with its retainer plate on the rail (the
+    series stiffness of k_e + k_cr and the residual rail flexibility, acting on
+    the kept rail modes and the car) anywhere in the travelled range.
+    """
+    h = 1.0 / model.n_seg
+    seg = l_min * h
+    T_max = (model.m_car + model.rho * l_min) * (model.g + 1.5)
+    omega_rope = math.sqrt(4.0 * T_max / (model.rho * seg * seg))
+    omega_rail = math.sqrt(float(model.omega2.max()))
+    omega_contact = 0.0
+    ph = np.empty(model.n_modes)
+    z_hi = params.H - l_min
+    z_lo = params.H - l_max - params.h_T - params.h_B
+    for z in np.linspace(max(z_lo, 0.0), z_hi, 400):
+        R, _ = system._rail_point(model, z, ph)
+        k_plate = (model.k_e + model.k_cr) / (1.0 + R * (model.k_e + model.k_cr))
+        inv_mass = float(ph @ ph) + 1.0 / model.m_car + max(model.h_T, model.h_B) ** 2 / model.J_car
+        omega_contact = max(omega_contact, math.sqrt(k_plate * inv_mass))
+    candidates = {"rope segments": omega_rope, "highest rail mode": omega_rail,
+                  "retainer-plate contact": omega_contact}
+    limiter = max(candidates, key=candidates.get)
+    return zhai.stability_limit(candidates[limiter], 0.0, params.zhai_psi, params.zhai_phi), limiter
+
+
+class Solver:
+    """Integrates the coupled model from a parked, preloaded equilibrium at rope length ``l0`` [m].
+
+    Parameters
+    ----------
+    params : Parameters
+    l0 : float
+        Rope length at t0 [m] (the car's starting position).
+    l_range : (float, float), optional
+        Range of rope lengths the run will visit [m], for the stability bound
+        (default: the whole hoistway).
+    t0 : float
+        Start time [s].
+    inputs0 : array (7,), optional
+        Inputs at t0 (default: car at rest at l0, no sway, no actuator).
+    """
+
+    def __init__(self, params: Parameters, l0: float, l_range: tuple[float, float] | None = None, t0: float = 0.0,
+                 inputs0: np.ndarray | None = None) -> None:
+        self.params = params
+        rope.rope_length_bounds_check(l0, params)
+        self.model = system.build_model(params)
+        self.layout = system.layout(self.model.n_seg, self.model.n_modes)
+        lo, hi = l_range if l_range is not None else (params.rope_length_min, params.rope_length_max)
+        self.dt_max, self.dt_limiter = stability_bound(params, self.model, min(lo, l0), max(hi, l0))
+        if params.dt > self.dt_max:
+            raise ParameterError(
+                f"dt = {params.dt:g} s exceeds the stability bound {self.dt_max:.4g} s of this run "
+                f"(set by the {self.dt_limiter}; MODEL.md §9): choose dt <= {self.dt_max:.4g} s")
+        self.record_every = max(1, int(round(params.output_interval / params.dt)))
+        self.X = system.static_equilibrium(params, self.model, l0)
+        self.V = np.zeros_like(self.X)
+        self.A = np.zeros_like(self.X)
+        self.shoes = np.zeros((4, len(system.SHOE_FIELDS)))
+        inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0]) if inputs0 is None else np.asarray(inputs0, float)
+        self._check_inputs(np.array([t0]), inp[None, :])
+        phi_up, phi_low = np.empty(self.model.n_modes), np.empty(self.model.n_modes)
+        F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, self.shoes, self.A)
+        self.A_prev = self.A.copy()  # one-step start (psi = phi = 0 on the first step)
+        self.carry = np.zeros(CARRY_SIZE)
+        self.carry[K_T] = t0
+        self.carry[K_DTPREV] = params.dt
+        self.carry[K_FPREV:K_FPREV + 4] = self.shoes[:, S_FORCE]
+        self.carry[K_PPREV:K_PPREV + 4] = self.shoes[:, S_P]
+        self.carry[K_DMOLD:K_DMOLD + 4] = self.shoes[:, S_MODAL]
+        self.initial_record = np.empty(N_COLS)
+        _record(self.initial_record, t0, self.X, self.A, inp, self.shoes, F_rope, self.carry, self.model)
+
+    @property
+    def time(self) -> float:
+        """Current time [s]."""
+        return float(self.carry[K_T])
+
+    def _check_inputs(self, t: np.ndarray, inp: np.ndarray) -> None:
+        bad = ~np.isfinite(inp)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise InputError(f"{system.INPUTS[j]} = {inp[i, j]} at t = {t[i]:.6g} s is not finite")
+        rope.rope_length_bounds_check(inp[:, 2], self.params)
+        p = self.params
+        a = inp[:, 4]
+        if np.any(a >= p.g):
+            i = int(np.argmax(a >= p.g))
+            raise InputError(f"drive.a = {a[i]:g} m/s2 at t = {t[i]:.6g} s: the rope goes slack for a >= g = {p.g}")
+        v_crit = np.sqrt((p.m_car + p.rho * inp[:, 2]) * (p.g - a) / p.rho)
+        if np.any(np.abs(inp[:, 3]) >= v_crit):
+            i = int(np.argmax(np.abs(inp[:, 3]) >= v_crit))
+            raise InputError(f"drive.v = {inp[i, 3]:g} m/s at t = {t[i]:.6g} s reaches the rope's critical speed "
+                             f"{v_crit[i]:.4g} m/s (MODEL.md §3 needs T - rho v^2 > 0)")
+
+    def run(self, t_end: float, input_fn: InputFn, chunk_steps: int = 4000, on_chunk=None) -> np.ndarray:
+        """Advance to ``t_end`` [s]; returns the records (rows of :data:`COLUMNS`) after the current time.
+
+        ``on_chunk(t)`` is called after every chunk (for progress bars).
+        """
+        p = self.params
+        n_total = int(round((t_end - self.time) / p.dt))
+        chunk = max(self.record_every, (chunk_steps // self.record_every) * self.record_every)
+        out = []
+        done = 0
+        while done < n_total:
+            n = min(chunk, n_total - done)
+            t = self.time + p.dt * np.arange(n + 1)
+            inputs = np.ascontiguousarray(input_fn(t), dtype=float)
+            if inputs.shape != (n + 1, len(system.INPUTS)):
+                raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
+            self._check_inputs(t, inputs)
+            records = np.empty((n // self.record_every + 1, N_COLS))
+            status, n_rec = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, p.dt, inputs,
+                                    self.record_every, self.model, p.zhai_psi, p.zhai_phi, p.zhai_split_min, records)
+            out.append(records[:n_rec])
+            if status != STATUS_OK:
+                what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
+                raise DivergenceError(
+                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {p.dt:g} s "
+                    f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
+                    "the inputs")
+            done += n
+            if on_chunk is not None:
+                on_chunk(self.time)
+        return np.concatenate(out) if out else np.empty((0, N_COLS))
+
+    def get_state(self) -> dict[str, np.ndarray]:
+        """A copy of the complete internal state (for checkpoints and FMU state)."""
+        return {k: getattr(self, k).copy() for k in ("X", "V", "A", "A_prev", "carry", "shoes")}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore a state returned by :meth:`get_state`."""
+        for k, v in state.items():
+            getattr(self, k)[...] = v

@@ -1,0 +1,268 @@
+"""Assembly of the coupled rope-car-shoe-rail system (MODEL.md §1-§7).
+
+State vector X (and its rates V, accelerations A):
+
+    X[0 : N-1]            rope interior nodes q_1 ... q_{N-1}          [m]
+    X[N-1], X[N]          car y_c [m], theta [rad]
+    X[N+1 : N+1+Nm]       left rail modal coordinates eta_L          [m sqrt(kg)]
+    X[N+1+Nm : N+1+2 Nm]  right rail modal coordinates eta_R         [m sqrt(kg)]
+
+The mass matrix is diagonal (rope rho, car m_c and J_c, mass-normalised
+modes), so :func:`accelerations` returns X'' directly. It reads in the order
+of the physics: sway -> sheave and rails -> shoes -> rope -> car -> rail
+modes. Inputs at one instant are the vector ``inp``:
+
+    inp = [Y_roof [m], dY_roof/dt [m/s], l [m], v [m/s], a [m/s2], F_act [N], M_act [N.m]]
+
+Shoes are numbered 0 = UL, 1 = UR, 2 = LL, 3 = LR (upper/lower, left/right).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import car, rail, rope, shoe
+from .building import mode_shape
+from .parameters import Parameters
+
+__all__ = ["Model", "build_model", "accelerations", "Layout", "INPUTS", "SHOES", "static_equilibrium", "energy",
+           "SHOE_FIELDS"]
+
+INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
+SHOES = ("UL", "UR", "LL", "LR")
+# columns of the per-shoe work array filled by accelerations()
+SHOE_FIELDS = ("delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
+               "residual_flexibility")
+S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R = range(8)
+
+
+class Model(NamedTuple):
+    """Everything the compiled kernel needs, as plain numbers and arrays (SI units)."""
+
+    n_seg: int
+    n_modes: int
+    rho: float
+    m_car: float
+    J_car: float
+    g: float
+    c_rope: float
+    h_T: float
+    h_B: float
+    H: float
+    sheave_psi: float
+    f0: float
+    k_e: float
+    k_cr: float
+    delta0: float
+    d0: float
+    c_sr: float
+    hitch_moment: bool
+    node_z: np.ndarray        # rail mesh heights [m]
+    phi: np.ndarray           # (n_dof_rail, n_modes) mass-normalised modes
+    omega2: np.ndarray        # omega_n^2 [rad2/s2]
+    damping: np.ndarray       # 2 zeta omega_n [rad/s]
+    bracket_forcing: np.ndarray  # b_n: modal force per metre of roof sway
+    residual_blocks: np.ndarray  # (n_elem, 4, 4), zeros if residual flexibility is off
+    residual_bracket: np.ndarray  # (n_dof_rail,), zeros if off
+
+
+class Layout(NamedTuple):
+    """Index ranges of the state vector."""
+
+    rope: slice
+    car_y: int
+    car_theta: int
+    rail_left: slice
+    rail_right: slice
+    size: int
+
+
+def layout(n_seg: int, n_modes: int) -> Layout:
+    """The state-vector layout for N rope segments and Nm rail modes."""
+    i_l = n_seg + 1
+    return Layout(slice(0, n_seg - 1), n_seg - 1, n_seg, slice(i_l, i_l + n_modes),
+                  slice(i_l + n_modes, i_l + 2 * n_modes), i_l + 2 * n_modes)
+
+
+def build_model(params: Parameters) -> Model:
+    """Assemble the kernel's :class:`Model` from ``params`` (rail modes are cached)."""
+    rm = rail.rail_model(params)
+    if params.rail_residual_flexibility:
+        blocks, bracket = rm.residual_blocks, rm.residual_bracket
+    else:
+        blocks, bracket = np.zeros_like(rm.residual_blocks), np.zeros_like(rm.residual_bracket)
+    return Model(
+        n_seg=params.n_rope_segments, n_modes=rm.n_modes, rho=params.rho, m_car=params.m_car, J_car=params.J_car,
+        g=params.g, c_rope=params.c_rope, h_T=params.h_T, h_B=params.h_B, H=params.H,
+        sheave_psi=float(mode_shape(params.H, params.H)), f0=params.f0, k_e=params.k_e, k_cr=params.k_cr,
+        delta0=params.delta0, d0=params.d0, c_sr=params.c_sr, hitch_moment=bool(params.rope_hitch_moment),
+        node_z=rm.node_z, phi=rm.phi, omega2=rm.omega**2, damping=2 * params.zeta_rail * rm.omega,
+        bracket_forcing=rm.bracket_forcing, residual_blocks=blocks, residual_bracket=bracket)
+
+
+@njit(cache=True)
+def _rail_point(model, z, phi_out):
+    """Mode shapes at z into phi_out; returns (residual flexibility R(z,z) [m/N], residual bracket shape r(z) [m/m])."""
+    e, n1, n2, n3, n4 = rail.hermite_weights(model.node_z, z)
+    rail.modal_values(model.phi, e, n1, n2, n3, n4, phi_out)
+    w = (n1, n2, n3, n4)
+    B = model.residual_blocks[e]
+    R = 0.0
+    for i in range(4):
+        for j in range(4):
+            R += w[i] * B[i, j] * w[j]
+    rb = model.residual_bracket
+    r = n1 * rb[2 * e] + n2 * rb[2 * e + 1] + n3 * rb[2 * e + 2] + n4 * rb[2 * e + 3]
+    return R, r
+
+
+@njit(cache=True, fastmath=True)
+def _modal_sums(phi_k, X, V, i0, n):
+    """sum_n phi_n eta_n and sum_n phi_n eta_n' over one rail's modes."""
+    w = 0.0
+    wd = 0.0
+    for m in range(n):
+        w += phi_k[m] * X[i0 + m]
+        wd += phi_k[m] * V[i0 + m]
+    return w, wd
+
+
+@njit(cache=True)
+def _shoe(model, delta_m, delta_m_rate, R, out):
+    """Force of one shoe from its modal approach (MODEL.md §4 with residual flexibility); fills a row of out."""
+    delta, F = shoe.solve_approach(delta_m, R, model.f0, model.k_e, model.k_cr, model.delta0, model.d0)
+    lift, plate = shoe.breakpoints_modal(R, model.f0, model.k_e, model.delta0, model.d0)
+    damper = model.c_sr * delta_m_rate if delta > -model.delta0 else 0.0
+    out[S_DELTA] = delta
+    out[S_FORCE] = F
+    out[S_TOTAL] = F + damper
+    out[S_MODAL] = delta_m
+    out[S_LIFT] = lift
+    out[S_PLATE] = plate
+    out[S_P] = shoe.plate_force(delta, model.k_cr, model.d0)
+    out[S_R] = R
+
+
+@njit(cache=True, fastmath=True)
+def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
+    """Fill A = X'' of the coupled system at state (X, V) and inputs ``inp``; per-shoe data into ``shoes``.
+
+    Returns the rope's lateral pull on the car [N].
+    """
+    N = model.n_seg
+    nm = model.n_modes
+    i_y, i_th = N - 1, N
+    i_l, i_r = N + 1, N + 1 + nm
+    Y, Yd, l, v, a, F_act, M_act = inp[0], inp[1], inp[2], inp[3], inp[4], inp[5], inp[6]
+
+    # sway -> sheave (MODEL.md §7)
+    q0, q0d = model.sheave_psi * Y, model.sheave_psi * Yd
+
+    # car kinematics: shoe levels and rope hitch (MODEL.md §1)
+    y_c, theta = X[i_y], X[i_th]
+    y_up, y_low = car.shoe_positions(y_c, theta, model.h_T, model.h_B)
+    yd_up, yd_low = car.shoe_positions(V[i_y], V[i_th], model.h_T, model.h_B)
+    z_up = model.H - l
+    z_low = z_up - model.h_T - model.h_B
+
+    # rails at the shoes: kept modes + static residual of the dropped ones (MODEL.md §6, rail.py)
+    R_up, r_up = _rail_point(model, z_up, phi_up)
+    R_low, r_low = _rail_point(model, z_low, phi_low)
+    wL_up, wLd_up = _modal_sums(phi_up, X, V, i_l, nm)
+    wR_up, wRd_up = _modal_sums(phi_up, X, V, i_r, nm)
+    wL_low, wLd_low = _modal_sums(phi_low, X, V, i_l, nm)
+    wR_low, wRd_low = _modal_sums(phi_low, X, V, i_r, nm)
+    wL_up += r_up * Y
+    wR_up += r_up * Y
+    wL_low += r_low * Y
+    wR_low += r_low * Y
+
+    # shoes: Delta_L = w_L - y, Delta_R = y - w_R (MODEL.md §4)
+    _shoe(model, wL_up - y_up, wLd_up + r_up * Yd - yd_up, R_up, shoes[0])
+    _shoe(model, y_up - wR_up, yd_up - wRd_up - r_up * Yd, R_up, shoes[1])
+    _shoe(model, wL_low - y_low, wLd_low + r_low * Yd - yd_low, R_low, shoes[2])
+    _shoe(model, y_low - wR_low, yd_low - wRd_low - r_low * Yd, R_low, shoes[3])
+    F_L1, F_R1 = shoes[0, S_TOTAL], shoes[1, S_TOTAL]
+    F_L2, F_R2 = shoes[2, S_TOTAL], shoes[3, S_TOTAL]
+
+    # rope (MODEL.md §3), hitch at the upper shoe level
+    q_last = X[N - 2]
+    rope.rope_accelerations(X, V, N, q0, q0d, y_up, yd_up, l, v, a, model.rho, model.m_car, model.g,
+                            model.c_rope, A)
+    F_rope = rope.rope_force_on_car(q_last, y_up, N, l, a, model.rho, model.m_car, model.g)
+
+    # car (MODEL.md §5)
+    T_hitch = model.m_car * (model.g - a)
+    A[i_y], A[i_th] = car.car_accelerations(F_rope, T_hitch, theta, F_L1, F_R1, F_L2, F_R2, F_act, M_act,
+                                            model.m_car, model.J_car, model.h_T, model.h_B, model.hitch_moment)
+
+    # rail modes: brackets move psi(z_j) Y; a left shoe loads its rail by -F_L, a right shoe by +F_R (MODEL.md §6)
+    for n in range(nm):
+        common = model.bracket_forcing[n] * Y
+        A[i_l + n] = (common - model.damping[n] * V[i_l + n] - model.omega2[n] * X[i_l + n]
+                      - F_L1 * phi_up[n] - F_L2 * phi_low[n])
+        A[i_r + n] = (common - model.damping[n] * V[i_r + n] - model.omega2[n] * X[i_r + n]
+                      + F_R1 * phi_up[n] + F_R2 * phi_low[n])
+    return F_rope
+
+
+def static_equilibrium(params: Parameters, model: Model, l: float) -> np.ndarray:
+    """State X at rest under the roller preloads with the car centred at rope length ``l`` [m].
+
+    Each rail carries its two shoes' preload and deflects outward a little;
+    the car's preloads cancel (MODEL.md §9). Solves the 2x2 linear shoe problem
+    per rail with the same rail flexibility the kernel uses (kept modes, their
+    mutual coupling, plus the diagonal residual flexibility).
+    """
+    lay = layout(model.n_seg, model.n_modes)
+    X = np.zeros(lay.size)
+    z_up = params.H - l
+    z_low = z_up - params.h_T - params.h_B
+    ph = np.empty((2, model.n_modes))
+    R = np.empty(2)
+    for k, z in enumerate((z_up, z_low)):
+        R[k], _ = _rail_point(model, z, ph[k])
+    G = (ph / model.omega2) @ ph.T + np.diag(R)  # rail flexibility between the two shoe points
+    # left rail: Delta = w = -G F, F = f0 + k_e Delta (rollers in their linear range)
+    k_e = model.k_e
+    delta = np.linalg.solve(np.eye(2) + k_e * G, -G @ np.full(2, model.f0))
+    if np.any(delta <= -model.delta0):
+        raise ValueError("static_equilibrium: the preload alone lifts a roller off (rail too soft for f0)")
+    F = model.f0 + k_e * delta
+    eta_left = -(ph.T @ F) / model.omega2
+    X[lay.rail_left] = eta_left
+    X[lay.rail_right] = -eta_left
+    return X
+
+
+def energy(X, V, inp, model: Model) -> dict[str, float]:
+    """Mechanical energy of the undamped conservative part [J] (rope, car, rails, shoes).
+
+    Meaningful for a parked car (v = a = 0) without sway; used to test that the
+    discrete system is conservative (rope links, shoe laws with residual
+    flexibility, car, modal rails).
+    """
+    N, nm = model.n_seg, model.n_modes
+    lay = layout(N, nm)
+    Y, _, l, v, a = inp[:5]
+    h = 1.0 / N
+    q = np.concatenate([[model.sheave_psi * Y], X[lay.rope], [X[lay.car_y] + model.h_T * X[lay.car_theta]]])
+    qd = V[lay.rope]
+    xi_mid = (np.arange(N) + 0.5) * h
+    T_link = (model.m_car + model.rho * l * (1 - xi_mid)) * (model.g - a)
+    e_rope = 0.5 * model.rho * l * h * np.sum(qd**2) + 0.5 * np.sum(T_link * np.diff(q) ** 2) / (l * h)
+    e_car = 0.5 * model.m_car * V[lay.car_y] ** 2 + 0.5 * model.J_car * V[lay.car_theta] ** 2
+    if model.hitch_moment:
+        e_car += 0.5 * model.m_car * (model.g - a) * model.h_T * X[lay.car_theta] ** 2
+    e_rail = 0.5 * np.sum(V[lay.rail_left] ** 2 + model.omega2 * X[lay.rail_left] ** 2)
+    e_rail += 0.5 * np.sum(V[lay.rail_right] ** 2 + model.omega2 * X[lay.rail_right] ** 2)
+    A = np.empty(lay.size)
+    phi_up, phi_low = np.empty(nm), np.empty(nm)
+    shoes = np.empty((4, len(SHOE_FIELDS)))
+    accelerations(X, V, np.asarray(inp, dtype=float), model, phi_up, phi_low, shoes, A)
+    e_shoe = sum(shoe.shoe_potential(s[S_DELTA], s[S_FORCE], s[S_R], model.k_e, model.k_cr, model.delta0, model.d0)
+                 for s in shoes)
+    return {"rope": float(e_rope), "car": float(e_car), "rail": float(e_rail), "shoe": float(e_shoe),
+            "total": float(e_rope + e_car + e_rail + e_shoe)}
