@@ -1,1 +1,29 @@
-"""elevator-sway: horizontal vibration of a high-speed elevator under building sway."""
+"""elevator-sway: horizontal vibration of a high-speed elevator under building sway.
+
+The coupled traction rope - car - roller guide shoe - guide rail model of
+Wang et al. (Buildings 2025, 15, 3608), solved by the modified Zhai method.
+See MODEL.md for the equations; one module per physical part:
+
+- :mod:`.rope`     variable-length rope (xi transform, central differences)
+- :mod:`.shoe`     roller guide force law (pre-load, lift-off, retainer plate)
+- :mod:`.car`      rigid car (lateral + rotation)
+- :mod:`.rail`     guide rails: Hermite beam on 69 brackets, modes, residual flexibility
+- :mod:`.building` sway mode shape and roof-sway signals
+- :mod:`.profile`  seven-stage drive profile
+- :mod:`.system`   assembly of the coupled equations
+- :mod:`.zhai`     the integrator (knows nothing of elevators)
+- :mod:`.solver`   compiled time stepping, breakpoint splitting, guards
+- :mod:`.experiments`, :mod:`.simulate`, :mod:`.measures`, :mod:`.cli`
+"""
+from .building import SineSway, TabulatedSway, mode_shape
+from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names
+from .parameters import ParameterError, Parameters, parameter_table
+from .profile import Profile, ProfileError, stage_times
+from .simulate import Result, simulate
+from .solver import COLUMNS, DivergenceError, InputError
+
+__version__ = "0.1.0"
+
+__all__ = ["Parameters", "ParameterError", "parameter_table", "simulate", "Result", "Scenario", "ParkedDrive",
+           "TabulatedDrive", "SineSway", "TabulatedSway", "mode_shape", "Profile", "ProfileError", "stage_times",
+           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "__version__"]

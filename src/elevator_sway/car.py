@@ -18,13 +18,13 @@ from numba import njit
 __all__ = ["car_accelerations", "shoe_positions"]
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def shoe_positions(y_c, theta, h_T, h_B):
     """Lateral positions of the upper (y_1) and lower (y_2) shoe levels [m]."""
     return y_c + h_T * theta, y_c - h_B * theta
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def car_accelerations(F_rope, T_hitch, theta, F_L1, F_R1, F_L2, F_R2, F_act, M_act,
                       m_car, J_car, h_T, h_B, hitch_moment):
     """Lateral [m/s2] and angular [rad/s2] accelerations of the car."""

@@ -78,7 +78,7 @@ class Parameters:
     dt: float = _p(5e-4, "s", "Zhai time step", 0.0, 0.05, lo_open=True)
     zhai_psi: float = _p(0.5, "1", "Zhai parameter psi (displacement)", 0.0, 1.0)
     zhai_phi: float = _p(0.5, "1", "Zhai parameter phi (velocity); must not exceed psi", 0.0, 1.0)
-    zhai_split_min: float = _p(0.05, "1", "smallest step fraction that a breakpoint split may create", 0.0, 0.5)
+    zhai_split_min: float = _p(0.2, "1", "smallest step fraction a breakpoint split may create (smaller parts cost accuracy)", 0.0, 0.5)
     output_interval: float = _p(0.005, "s", "spacing of the recorded output samples", 0.0, 10.0, lo_open=True)
 
     def __post_init__(self) -> None:

@@ -124,7 +124,7 @@ def _weights_py(node_z: np.ndarray, z: float) -> tuple[int, np.ndarray]:
     return e, np.array([n1, n2, n3, n4])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def hermite_weights(node_z, z):
     """Element index e and Hermite weights (N1, N2, N3, N4) of height z on the mesh node_z.
 
@@ -155,7 +155,7 @@ def hermite_weights(node_z, z):
     return e, 1.0 - 3.0 * x2 + 2.0 * x3, L * (x - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, L * (x3 - x2)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, inline='always')
 def modal_values(phi, e, n1, n2, n3, n4, out):
     """out[n] = phi_n(z) from the Hermite weights of z on element e (all kept modes)."""
     r0 = 2 * e

@@ -53,7 +53,7 @@ def transformed_coefficients(xi, l, v, a, m_car, rho, g, c):
     }
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, inline='always')
 def rope_accelerations(X, V, n_seg, q0, q0d, qN, qNd, l, v, a, rho, m_car, g, c, out):
     """Accelerations of the interior rope nodes q_1 ... q_{N-1} [m/s2] into out[0 : N-1].
 
@@ -63,25 +63,34 @@ def rope_accelerations(X, V, n_seg, q0, q0d, qN, qNd, l, v, a, rho, m_car, g, c,
     h = 1.0 / n_seg
     inv_l = 1.0 / l
     ga = g - a
-    # q_tt = C_xixi q_xixi + C_xi q_xi + C_xit q_xit + C_t q_t   (transformed_coefficients)
-    for i in range(1, n_seg):
-        s = 1.0 - i * h
-        T = (m_car + rho * l * s) * ga
-        c_xixi = T / (rho * l * l) - v * v * s * s * inv_l * inv_l
-        c_xi = -(s * inv_l) * (a - 2.0 * v * v * inv_l) - ga * inv_l - c * v * s / (rho * l)
-        c_xit = -2.0 * v * s * inv_l
-        qm = q0 if i == 1 else X[i - 2]
-        qp = qN if i == n_seg - 1 else X[i]
-        qdm = q0d if i == 1 else V[i - 2]
-        qdp = qNd if i == n_seg - 1 else V[i]
-        qi = X[i - 1]
-        q_xixi = (qp - 2.0 * qi + qm) / (h * h)
-        q_xi = (qp - qm) / (2.0 * h)
-        q_xit = (qdp - qdm) / (2.0 * h)
-        out[i - 1] = c_xixi * q_xixi + c_xi * q_xi + c_xit * q_xit - (c / rho) * V[i - 1]
+    # q_tt = C_xixi q_xixi + C_xi q_xi + C_xit q_xit + C_t q_t  (transformed_coefficients), with s = 1 - xi:
+    #   C_xixi = (m_car + rho l s)(g - a) / (rho l^2) - v^2 s^2 / l^2     = k0 + k1 s - k2 s^2
+    #   C_xi   = -(s / l)(a - 2 v^2 / l) - (g - a) / l - c v s / (rho l) = d0 + d1 s
+    #   C_xit  = -2 v s / l                                               = e1 s
+    k0 = m_car * ga / (rho * l * l)
+    k1 = ga * inv_l
+    k2 = v * v * inv_l * inv_l
+    d0 = -ga * inv_l
+    d1 = -inv_l * (a - 2.0 * v * v * inv_l) - c * v / (rho * l)
+    e1 = -2.0 * v * inv_l
+    c_t = c / rho
+    inv_h2 = 1.0 / (h * h)
+    inv_2h = 0.5 / h
+    last = n_seg - 2  # index of q_{N-1} in X
+    for j in range(last + 1):  # j = i - 1, node i = j + 1
+        s = 1.0 - (j + 1) * h
+        qm = X[j - 1] if j > 0 else q0
+        qp = X[j + 1] if j < last else qN
+        qdm = V[j - 1] if j > 0 else q0d
+        qdp = V[j + 1] if j < last else qNd
+        q_xixi = (qp - 2.0 * X[j] + qm) * inv_h2
+        q_xi = (qp - qm) * inv_2h
+        q_xit = (qdp - qdm) * inv_2h
+        out[j] = ((k0 + k1 * s - k2 * s * s) * q_xixi + (d0 + d1 * s) * q_xi + e1 * s * q_xit
+                  - c_t * V[j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def rope_force_on_car(q_last, qN, n_seg, l, a, rho, m_car, g):
     """Lateral pull of the last rope link on the car hitch [N]: -T(1 - h/2) (q_N - q_{N-1}) / (l h)."""
     h = 1.0 / n_seg

@@ -37,7 +37,7 @@ def contact_force(delta, f0, k_e, k_cr, delta0, d0):
     return force
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def plate_force(delta, k_cr, d0):
     """Retainer-plate contact force P = k_cr max(Delta - d0, 0) [N]."""
     return k_cr * (delta - d0) if delta > d0 else 0.0
@@ -49,13 +49,13 @@ def plate_gap(delta, d0):
     return d0 - delta
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def breakpoints_modal(R, f0, k_e, delta0, d0):
     """Lift-off and plate-contact thresholds expressed in the modal approach Delta_m [m]."""
     return -delta0, d0 + R * (f0 + k_e * d0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def solve_approach(delta_m, R, f0, k_e, k_cr, delta0, d0):
     """Solve Delta + R F(Delta) = Delta_m; returns (Delta [m], F [N]).
 

@@ -106,15 +106,17 @@ def _check(X, model):
 
 
 @njit(cache=True)
-def advance(X, V, A, A_prev, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi, split_min,
-            records):
-    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written).
+def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi,
+            split_min, records):
+    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written, shoe data).
 
     ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
     interpolation inside a step). State arrays and ``carry`` are updated in
     place; ``shoes`` holds the shoe data of the current state.
     """
-    n = X.size
+    n = X_io.size
+    # work on swapped buffers (no copies per step); copied back on exit
+    X, V, A, A_prev = X_io.copy(), V_io.copy(), A_io.copy(), A_prev_io.copy()
     Xn = np.empty(n)
     Vn = np.empty(n)
     An = np.empty(n)
@@ -124,6 +126,7 @@ def advance(X, V, A, A_prev, carry, shoes, n_steps, dt, inputs, record_every, mo
     inp = np.empty(inputs.shape[1])
     t0 = carry[K_T]
     n_rec = 0
+    status = STATUS_OK
     F_rope = 0.0
     for k in range(n_steps):
         done = 0.0  # fraction of this step already taken
@@ -148,19 +151,17 @@ def advance(X, V, A, A_prev, carry, shoes, n_steps, dt, inputs, record_every, mo
                 F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, shoes_new, An)
                 n_split += 1
                 carry[K_SPLITS] += 1.0
-            # accept (sub)step
+            # accept the (sub)step
             for s in range(4):
                 carry[K_JF + s] += 0.5 * (carry[K_FPREV + s] + shoes_new[s, S_FORCE]) * h
                 carry[K_JP + s] += 0.5 * (carry[K_PPREV + s] + shoes_new[s, S_P]) * h
                 carry[K_FPREV + s] = shoes_new[s, S_FORCE]
                 carry[K_PPREV + s] = shoes_new[s, S_P]
                 carry[K_DMOLD + s] = shoes_new[s, S_MODAL]
-            for i in range(n):
-                A_prev[i] = A[i]
-                A[i] = An[i]
-                X[i] = Xn[i]
-                V[i] = Vn[i]
-            shoes[:, :] = shoes_new
+            X, Xn = Xn, X
+            V, Vn = Vn, V
+            A_prev, A, An = A, An, A_prev
+            shoes, shoes_new = shoes_new, shoes
             carry[K_DTPREV] = h
             done += h / dt
             if done > 1.0 - 1e-12:
@@ -170,10 +171,14 @@ def advance(X, V, A, A_prev, carry, shoes, n_steps, dt, inputs, record_every, mo
         if (k + 1) % record_every == 0:
             status = _check(X, model)
             if status != STATUS_OK:
-                return status, n_rec
+                break
             _record(records[n_rec], carry[K_T], X, A, inputs[k + 1], shoes, F_rope, carry, model)
             n_rec += 1
-    return STATUS_OK, n_rec
+    X_io[:] = X
+    V_io[:] = V
+    A_io[:] = A
+    A_prev_io[:] = A_prev
+    return status, n_rec, shoes.copy()  # after the swaps ``shoes`` may be either buffer
 
 
 InputFn = Callable[[np.ndarray], np.ndarray]
@@ -199,7 +204,7 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     z_hi = params.H - l_min
     z_lo = params.H - l_max - params.h_T - params.h_B
     for z in np.linspace(max(z_lo, 0.0), z_hi, 400):
-        R, _ = system._rail_point(model, z, ph)
+        R, _ = system.rail_point(model, z, ph)
         k_plate = (model.k_e + model.k_cr) / (1.0 + R * (model.k_e + model.k_cr))
         inv_mass = float(ph @ ph) + 1.0 / model.m_car + max(model.h_T, model.h_B) ** 2 / model.J_car
         omega_contact = max(omega_contact, math.sqrt(k_plate * inv_mass))
@@ -297,8 +302,10 @@ class Solver:
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
             self._check_inputs(t, inputs)
             records = np.empty((n // self.record_every + 1, N_COLS))
-            status, n_rec = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, p.dt, inputs,
-                                    self.record_every, self.model, p.zhai_psi, p.zhai_phi, p.zhai_split_min, records)
+            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, p.dt,
+                                           inputs, self.record_every, self.model, p.zhai_psi, p.zhai_phi,
+                                           p.zhai_split_min, records)
+            self.shoes[...] = shoes
             out.append(records[:n_rec])
             if status != STATUS_OK:
                 what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"

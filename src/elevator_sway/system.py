@@ -102,47 +102,65 @@ def build_model(params: Parameters) -> Model:
         bracket_forcing=rm.bracket_forcing, residual_blocks=blocks, residual_bracket=bracket)
 
 
-@njit(cache=True)
-def _rail_point(model, z, phi_out):
-    """Mode shapes at z into phi_out; returns (residual flexibility R(z,z) [m/N], residual bracket shape r(z) [m/m])."""
-    e, n1, n2, n3, n4 = rail.hermite_weights(model.node_z, z)
-    rail.modal_values(model.phi, e, n1, n2, n3, n4, phi_out)
-    w = (n1, n2, n3, n4)
-    B = model.residual_blocks[e]
-    R = 0.0
-    for i in range(4):
-        for j in range(4):
-            R += w[i] * B[i, j] * w[j]
-    rb = model.residual_bracket
+@njit(cache=True, inline='always')
+def _rail_point(node_z, phi, residual_blocks, residual_bracket, z, phi_out):
+    """Mode shapes at z into phi_out; returns (residual flexibility R(z,z) [m/N], residual bracket shape r(z) [m/m]).
+
+    Takes arrays, not the Model, so that the hot loop passes no reference-counted tuple around.
+    """
+    e, n1, n2, n3, n4 = rail.hermite_weights(node_z, z)
+    rail.modal_values(phi, e, n1, n2, n3, n4, phi_out)
+    B = residual_blocks
+    R = (n1 * (B[e, 0, 0] * n1 + B[e, 0, 1] * n2 + B[e, 0, 2] * n3 + B[e, 0, 3] * n4)
+         + n2 * (B[e, 1, 0] * n1 + B[e, 1, 1] * n2 + B[e, 1, 2] * n3 + B[e, 1, 3] * n4)
+         + n3 * (B[e, 2, 0] * n1 + B[e, 2, 1] * n2 + B[e, 2, 2] * n3 + B[e, 2, 3] * n4)
+         + n4 * (B[e, 3, 0] * n1 + B[e, 3, 1] * n2 + B[e, 3, 2] * n3 + B[e, 3, 3] * n4))
+    rb = residual_bracket
     r = n1 * rb[2 * e] + n2 * rb[2 * e + 1] + n3 * rb[2 * e + 2] + n4 * rb[2 * e + 3]
     return R, r
 
 
-@njit(cache=True, fastmath=True)
-def _modal_sums(phi_k, X, V, i0, n):
-    """sum_n phi_n eta_n and sum_n phi_n eta_n' over one rail's modes."""
-    w = 0.0
-    wd = 0.0
-    for m in range(n):
-        w += phi_k[m] * X[i0 + m]
-        wd += phi_k[m] * V[i0 + m]
-    return w, wd
+def rail_point(model: Model, z: float, phi_out: np.ndarray) -> tuple[float, float]:
+    """Python-side wrapper of :func:`_rail_point` for a :class:`Model`."""
+    return _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z, phi_out)
 
 
-@njit(cache=True)
-def _shoe(model, delta_m, delta_m_rate, R, out):
-    """Force of one shoe from its modal approach (MODEL.md §4 with residual flexibility); fills a row of out."""
-    delta, F = shoe.solve_approach(delta_m, R, model.f0, model.k_e, model.k_cr, model.delta0, model.d0)
-    lift, plate = shoe.breakpoints_modal(R, model.f0, model.k_e, model.delta0, model.d0)
-    damper = model.c_sr * delta_m_rate if delta > -model.delta0 else 0.0
-    out[S_DELTA] = delta
-    out[S_FORCE] = F
-    out[S_TOTAL] = F + damper
-    out[S_MODAL] = delta_m
-    out[S_LIFT] = lift
-    out[S_PLATE] = plate
-    out[S_P] = shoe.plate_force(delta, model.k_cr, model.d0)
-    out[S_R] = R
+@njit(cache=True, fastmath=True, inline='always')
+def _rail_displacements(phi_up, phi_low, X, V, i_l, i_r, nm):
+    """Kept-mode rail displacements and rates at the shoes: sum_n phi_n(z_k) eta_n (and eta_n').
+
+    Returns (wL_up, wR_up, wL_low, wR_low, wLd_up, wRd_up, wLd_low, wRd_low) [m, m/s].
+    """
+    s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
+    for n in range(nm):
+        pu, pl = phi_up[n], phi_low[n]
+        xl, xr, vl, vr = X[i_l + n], X[i_r + n], V[i_l + n], V[i_r + n]
+        s0 += pu * xl
+        s1 += pu * xr
+        s2 += pl * xl
+        s3 += pl * xr
+        s4 += pu * vl
+        s5 += pu * vr
+        s6 += pl * vl
+        s7 += pl * vr
+    return s0, s1, s2, s3, s4, s5, s6, s7
+
+
+@njit(cache=True, inline='always')
+def _shoe(delta_m, delta_m_rate, R, f0, k_e, k_cr, delta0, d0, c_sr, shoes, k):
+    """Total force of shoe k from its modal approach (MODEL.md §4 with residual flexibility); fills shoes[k]."""
+    delta, F = shoe.solve_approach(delta_m, R, f0, k_e, k_cr, delta0, d0)
+    lift, plate = shoe.breakpoints_modal(R, f0, k_e, delta0, d0)
+    damper = c_sr * delta_m_rate if delta > -delta0 else 0.0
+    shoes[k, S_DELTA] = delta
+    shoes[k, S_FORCE] = F
+    shoes[k, S_TOTAL] = F + damper
+    shoes[k, S_MODAL] = delta_m
+    shoes[k, S_LIFT] = lift
+    shoes[k, S_PLATE] = plate
+    shoes[k, S_P] = shoe.plate_force(delta, k_cr, d0)
+    shoes[k, S_R] = R
+    return F + damper
 
 
 @njit(cache=True, fastmath=True)
@@ -168,24 +186,22 @@ def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
     z_low = z_up - model.h_T - model.h_B
 
     # rails at the shoes: kept modes + static residual of the dropped ones (MODEL.md §6, rail.py)
-    R_up, r_up = _rail_point(model, z_up, phi_up)
-    R_low, r_low = _rail_point(model, z_low, phi_low)
-    wL_up, wLd_up = _modal_sums(phi_up, X, V, i_l, nm)
-    wR_up, wRd_up = _modal_sums(phi_up, X, V, i_r, nm)
-    wL_low, wLd_low = _modal_sums(phi_low, X, V, i_l, nm)
-    wR_low, wRd_low = _modal_sums(phi_low, X, V, i_r, nm)
+    R_up, r_up = _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z_up, phi_up)
+    R_low, r_low = _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z_low,
+                               phi_low)
+    wL_up, wR_up, wL_low, wR_low, wLd_up, wRd_up, wLd_low, wRd_low = _rail_displacements(
+        phi_up, phi_low, X, V, i_l, i_r, nm)
     wL_up += r_up * Y
     wR_up += r_up * Y
     wL_low += r_low * Y
     wR_low += r_low * Y
 
-    # shoes: Delta_L = w_L - y, Delta_R = y - w_R (MODEL.md §4)
-    _shoe(model, wL_up - y_up, wLd_up + r_up * Yd - yd_up, R_up, shoes[0])
-    _shoe(model, y_up - wR_up, yd_up - wRd_up - r_up * Yd, R_up, shoes[1])
-    _shoe(model, wL_low - y_low, wLd_low + r_low * Yd - yd_low, R_low, shoes[2])
-    _shoe(model, y_low - wR_low, yd_low - wRd_low - r_low * Yd, R_low, shoes[3])
-    F_L1, F_R1 = shoes[0, S_TOTAL], shoes[1, S_TOTAL]
-    F_L2, F_R2 = shoes[2, S_TOTAL], shoes[3, S_TOTAL]
+    # shoes: Delta_L = w_L - y, Delta_R = y - w_R (MODEL.md §4); total force = law + dashpot
+    f0, k_e, k_cr, delta0, d0, c_sr = model.f0, model.k_e, model.k_cr, model.delta0, model.d0, model.c_sr
+    F_L1 = _shoe(wL_up - y_up, wLd_up + r_up * Yd - yd_up, R_up, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 0)
+    F_R1 = _shoe(y_up - wR_up, yd_up - wRd_up - r_up * Yd, R_up, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 1)
+    F_L2 = _shoe(wL_low - y_low, wLd_low + r_low * Yd - yd_low, R_low, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 2)
+    F_R2 = _shoe(y_low - wR_low, yd_low - wRd_low - r_low * Yd, R_low, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 3)
 
     # rope (MODEL.md §3), hitch at the upper shoe level
     q_last = X[N - 2]
@@ -223,7 +239,7 @@ def static_equilibrium(params: Parameters, model: Model, l: float) -> np.ndarray
     ph = np.empty((2, model.n_modes))
     R = np.empty(2)
     for k, z in enumerate((z_up, z_low)):
-        R[k], _ = _rail_point(model, z, ph[k])
+        R[k], _ = rail_point(model, z, ph[k])
     G = (ph / model.omega2) @ ph.T + np.diag(R)  # rail flexibility between the two shoe points
     # left rail: Delta = w = -G F, F = f0 + k_e Delta (rollers in their linear range)
     k_e = model.k_e

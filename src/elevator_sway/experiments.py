@@ -1,0 +1,245 @@
+"""Scenarios (what moves the system) and the named experiments of the paper.
+
+A :class:`Scenario` bundles a roof-sway signal, a drive (rope length over
+time), an optional actuator, and a duration. The named experiments:
+
+- ``stationary-bottom``, ``stationary-middle``, ``stationary-top``: car parked
+  at landing 1, 28, 55 under the paper's sway (A_roof, T1) for 120 s;
+- ``up-5``, ``down-5``: Table 2 case 5 between landings 1 and 51 with
+  ``t_rest`` = 5 s at rest before and after;
+- ``table2-<case>-<up|down>``: any Table 2 case, same layout.
+
+Scenario settings (``landing``, ``v_max``, ``a_max``, ``t_total``,
+``l_total``, ``direction``, ``t_rest``, ``duration``) can be overridden by
+name, like parameters.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Callable
+
+import numpy as np
+
+from .building import SineSway, TabulatedSway
+from .parameters import ParameterError, Parameters
+from .profile import TABLE2, Profile
+
+__all__ = ["Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment", "experiment_names",
+           "ExperimentSettings", "SETTING_NAMES"]
+
+
+class ParkedDrive:
+    """A car standing still at rope length ``l`` [m]."""
+
+    def __init__(self, l: float) -> None:
+        self.l_start = self.l_end = float(l)
+
+    def evaluate(self, t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        z = np.zeros_like(t)
+        return np.full_like(t, self.l_start), z, z, z
+
+    def __repr__(self) -> str:
+        return f"ParkedDrive(l={self.l_start})"
+
+
+class TabulatedDrive:
+    """Rope length from samples (t [s], l [m]); v, a and jerk from a C2 cubic spline through them."""
+
+    def __init__(self, t, l) -> None:
+        from scipy.interpolate import CubicSpline
+
+        t = np.asarray(t, dtype=float)
+        l = np.asarray(l, dtype=float)
+        if t.ndim != 1 or t.shape != l.shape or t.size < 2:
+            raise ValueError("drive time series: t and l must be 1-D arrays of equal length >= 2")
+        for name, arr in (("t", t), ("drive.l", l)):
+            bad = np.flatnonzero(~np.isfinite(arr))
+            if bad.size:
+                raise ValueError(f"drive time series: {name}[{bad[0]}] = {arr[bad[0]]} is not finite")
+        if np.any(np.diff(t) <= 0):
+            raise ValueError("drive time series: t must increase strictly")
+        self._spline = CubicSpline(t, l, bc_type="clamped")
+        self.t0, self.t1 = t[0], t[-1]
+        self.l_start, self.l_end = float(l[0]), float(l[-1])
+        self._l = l
+
+    def evaluate(self, t):
+        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t0, self.t1)
+        inside = lambda arr: arr  # noqa: E731 - spline derivatives vanish by clamping at the ends
+        return (self._spline(t), inside(self._spline(t, 1)), self._spline(t, 2), self._spline(t, 3))
+
+    @property
+    def l_range(self) -> tuple[float, float]:
+        return float(self._l.min()), float(self._l.max())
+
+
+@dataclass
+class Scenario:
+    """What drives the model: roof sway, car motion, actuator, and how long.
+
+    Parameters
+    ----------
+    sway : object with ``evaluate(t) -> (Y [m], dY/dt [m/s])``
+        Roof motion, e.g. :class:`~elevator_sway.building.SineSway` or
+        :class:`~elevator_sway.building.TabulatedSway`.
+    drive : object with ``evaluate(t) -> (l [m], v [m/s], a [m/s2], jerk)`` and ``l_start``
+        e.g. :class:`ParkedDrive`, :class:`~elevator_sway.profile.Profile`, :class:`TabulatedDrive`.
+    duration : float
+        Simulated time [s].
+    actuator : callable t -> (F [N], M [N.m]) arrays, optional
+        Active guide force and moment on the car (default none).
+    name : str
+        Label used for output files.
+    """
+
+    sway: Any
+    drive: Any
+    duration: float
+    actuator: Callable | None = None
+    name: str = "custom"
+    description: str = ""
+
+    def inputs(self, t: np.ndarray) -> np.ndarray:
+        """Input matrix (len(t), 7) in the order of :data:`elevator_sway.system.INPUTS`."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.zeros((t.size, 7))
+        out[:, 0], out[:, 1] = self.sway.evaluate(t)
+        l, v, a, _ = self.drive.evaluate(t)
+        out[:, 2], out[:, 3], out[:, 4] = l, v, a
+        if self.actuator is not None:
+            F, M = self.actuator(t)
+            out[:, 5], out[:, 6] = F, M
+        return out
+
+    @property
+    def l_range(self) -> tuple[float, float]:
+        """Range of rope lengths the run visits [m]."""
+        if hasattr(self.drive, "l_range"):
+            return self.drive.l_range
+        return min(self.drive.l_start, self.drive.l_end), max(self.drive.l_start, self.drive.l_end)
+
+
+@dataclass(frozen=True)
+class ExperimentSettings:
+    """Scenario settings of the named experiments (SI units)."""
+
+    landing: int = 1              # parked car: landing number (1 = bottom)
+    duration: float = math.nan    # simulated time [s]; NaN = the experiment's own
+    v_max: float = 5.0            # [m/s]
+    a_max: float = 1.0            # [m/s2]
+    t_total: float = 36.0         # run time [s]
+    l_total: float = 150.0        # travel [m]
+    direction: str = "up"         # "up" or "down"
+    t_rest: float = 5.0           # at rest before and after the run [s]
+
+
+SETTING_NAMES = [f.name for f in fields(ExperimentSettings)]
+
+
+def _parked(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
+    if not (isinstance(s.landing, int) and 1 <= s.landing <= params.n_landings):
+        raise ParameterError(f"landing = {s.landing!r} must be an integer in [1, {params.n_landings}]")
+    duration = 120.0 if math.isnan(s.duration) else s.duration
+    l = params.rope_length_at_landing(s.landing)
+    return Scenario(SineSway(params.A_roof, params.T1), ParkedDrive(l), duration, name=name,
+                    description=f"car parked at landing {s.landing} (rope {l:.1f} m), sine sway "
+                                f"A_roof = {params.A_roof} m, T1 = {params.T1} s")
+
+
+def _run(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
+    if s.direction not in ("up", "down"):
+        raise ParameterError(f"direction = {s.direction!r} must be 'up' or 'down'")
+    if not (math.isfinite(s.t_rest) and s.t_rest >= 0):
+        raise ParameterError(f"t_rest = {s.t_rest!r} must be >= 0 s")
+    l_bottom = params.rope_length_at_landing(1)
+    l_start = l_bottom if s.direction == "up" else l_bottom - s.l_total
+    if l_bottom - s.l_total < params.rope_length_min - 1e-9:
+        raise ParameterError(f"l_total = {s.l_total} m exceeds the hoistway (at most "
+                             f"{l_bottom - params.rope_length_min:.1f} m from the bottom landing)")
+    profile = Profile(l_start, s.l_total, s.t_total, s.v_max, s.a_max, s.direction, t_start=s.t_rest)
+    duration = s.t_total + 2 * s.t_rest if math.isnan(s.duration) else s.duration
+    return Scenario(SineSway(params.A_roof, params.T1), profile, duration, name=name,
+                    description=f"{s.direction} run, v_max = {s.v_max} m/s, a_max = {s.a_max} m/s2, "
+                                f"t_total = {s.t_total} s over {s.l_total} m, {s.t_rest} s rest before and after")
+
+
+@dataclass(frozen=True)
+class _Experiment:
+    build: Callable[[Parameters, ExperimentSettings, str], Scenario]
+    settings: ExperimentSettings = field(default_factory=ExperimentSettings)
+    summary: str = ""
+
+
+def _table2(case: int, direction: str) -> _Experiment:
+    v, a, t = TABLE2[case]
+    return _Experiment(_run, ExperimentSettings(v_max=v, a_max=a, t_total=t, direction=direction),
+                       f"Table 2 case {case} {direction}: v_max {v} m/s, a_max {a} m/s2, t_total {t} s")
+
+
+EXPERIMENTS: dict[str, _Experiment] = {
+    "stationary-bottom": _Experiment(_parked, ExperimentSettings(landing=1), "car parked at landing 1, 120 s"),
+    "stationary-middle": _Experiment(_parked, ExperimentSettings(landing=28), "car parked at landing 28, 120 s"),
+    "stationary-top": _Experiment(_parked, ExperimentSettings(landing=55), "car parked at landing 55, 120 s"),
+    "up-5": _table2(5, "up"),
+    "down-5": _table2(5, "down"),
+}
+for _case in TABLE2:
+    for _d in ("up", "down"):
+        EXPERIMENTS[f"table2-{_case}-{_d}"] = _table2(_case, _d)
+
+
+def experiment_names() -> list[str]:
+    """Names of all named experiments."""
+    return list(EXPERIMENTS)
+
+
+def experiment(name: str, params: Parameters | None = None, **settings: Any) -> Scenario:
+    """The :class:`Scenario` of the named experiment, with scenario ``settings`` overridden by name."""
+    if name not in EXPERIMENTS:
+        raise KeyError(f"unknown experiment {name!r}; known: {', '.join(EXPERIMENTS)}")
+    params = params or Parameters()
+    exp = EXPERIMENTS[name]
+    unknown = [k for k in settings if k not in SETTING_NAMES]
+    if unknown:
+        raise ParameterError(f"unknown scenario setting(s) {unknown}; known: {', '.join(SETTING_NAMES)}")
+    conv = {}
+    for k, v in settings.items():
+        if k == "direction":
+            conv[k] = str(v)
+        elif k == "landing":
+            if isinstance(v, str):
+                v = float(v)
+            if not float(v).is_integer():
+                raise ParameterError(f"landing = {v!r} must be an integer")
+            conv[k] = int(v)
+        else:
+            try:
+                conv[k] = float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"{k} = {v!r} must be a number") from None
+            if not math.isfinite(conv[k]) and not (k == "duration" and math.isnan(conv[k])):
+                raise ParameterError(f"{k} = {v!r} must be finite")
+    if "duration" in conv and not (conv["duration"] > 0):
+        raise ParameterError(f"duration = {conv['duration']} must be > 0 s")
+    return exp.build(params, replace(exp.settings, **conv), name)
+
+
+def tabulated_sway_from_csv(path: str) -> TabulatedSway:
+    """Read a roof-sway CSV with columns ``time`` [s] and ``y_roof`` [m] (optional ``v_roof`` [m/s])."""
+    import csv
+
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        cols: dict[str, list[float]] = {}
+        for lineno, row in enumerate(reader, start=2):
+            for key in ("time", "y_roof", "v_roof"):
+                if key in row and row[key] not in (None, ""):
+                    try:
+                        cols.setdefault(key, []).append(float(row[key]))
+                    except ValueError:
+                        raise ValueError(f"{path}:{lineno}: field {key!r} = {row[key]!r} is not a number") from None
+    if "time" not in cols or "y_roof" not in cols:
+        raise ValueError(f"{path}: needs columns 'time' and 'y_roof'")
+    return TabulatedSway(cols["time"], cols["y_roof"], cols.get("v_roof"))

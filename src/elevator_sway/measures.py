@@ -1,0 +1,99 @@
+"""Response measures of a run: peaks, steady amplitudes, and impact measures that converge (MODEL.md §9, §10).
+
+A retainer-plate impact lasts a few milliseconds; its raw peak force depends
+on the smallest change of Δt, N or the mode count and does not converge. The
+kernel integrates every shoe's contact force F and plate force P over every
+step (columns ``shoe.J_*`` and ``plate.J_*``, cumulative impulse [N.s]), so
+two measures that do converge are available at any output rate:
+
+- impulse per impact: the plate impulse of each contact episode (consecutive
+  output intervals with plate impulse), and the total plate impulse;
+- low-passed force: the interval-mean force dJ/dt, filtered by a zero-phase
+  4th-order Butterworth low-pass at ``cutoff`` (default 20 Hz, below the
+  26 Hz first rail mode), and its peak.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy import signal
+
+__all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude", "SHOES",
+           "DEFAULT_CUTOFF"]
+
+SHOES = ("UL", "UR", "LL", "LR")
+DEFAULT_CUTOFF = 20.0
+"""Low-pass cutoff of the converging force measures [Hz]."""
+
+
+def peaks(result) -> dict[str, float]:
+    """Peak |rope midpoint| [m], |car y| [m], |car a_y| [m/s2], max F and P per shoe [N], min gap per shoe [m]."""
+    out = {"rope.y_mid": float(np.abs(result["rope.y_mid"]).max()),
+           "car.y": float(np.abs(result["car.y"]).max()),
+           "car.theta": float(np.abs(result["car.theta"]).max()),
+           "car.a_y": float(np.abs(result["car.a_y"]).max())}
+    for s in SHOES:
+        out[f"shoe.F_{s}"] = float(result[f"shoe.F_{s}"].max())
+    for s in SHOES:
+        out[f"plate.P_{s}"] = float(result[f"plate.P_{s}"].max())
+    for s in SHOES:
+        out[f"plate.gap_{s}"] = float(result[f"plate.gap_{s}"].min())
+    return out
+
+
+def interval_mean_force(result, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """Mean force over each output interval from the cumulative impulse column ``name`` (e.g. ``plate.J_UL``).
+
+    Returns (interval mid times [s], mean force [N]).
+    """
+    t = result["time"]
+    J = result[name]
+    return 0.5 * (t[1:] + t[:-1]), np.diff(J) / np.diff(t)
+
+
+def low_passed(result, name: str, cutoff: float = DEFAULT_CUTOFF) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-phase Butterworth low-pass (order 4, ``cutoff`` Hz) of the interval-mean force; (t [s], F [N])."""
+    t, f = interval_mean_force(result, name)
+    fs = 1.0 / np.median(np.diff(t))
+    if cutoff >= 0.5 * fs:
+        raise ValueError(f"cutoff = {cutoff} Hz must lie below the Nyquist frequency {0.5 * fs:g} Hz of the output")
+    sos = signal.butter(4, cutoff, fs=fs, output="sos")
+    return t, signal.sosfiltfilt(sos, f) if f.size > 27 else f
+
+
+def impact_measures(result, cutoff: float = DEFAULT_CUTOFF) -> dict[str, float]:
+    """Converging impact measures per shoe.
+
+    Returns, for each shoe XX: ``plate.impulse_total_XX`` [N.s] (all plate
+    contact), ``plate.impacts_XX`` (number of contact episodes),
+    ``plate.impulse_max_XX`` [N.s] (largest impulse of one episode),
+    ``plate.P_lp_XX`` [N] and ``shoe.F_lp_XX`` [N] (peaks of the low-passed
+    plate and shoe forces).
+    """
+    out: dict[str, float] = {}
+    for s in SHOES:
+        dJ = np.diff(result[f"plate.J_{s}"])
+        contact = dJ > 0
+        episodes = []
+        acc = 0.0
+        for c, d in zip(contact, dJ):
+            if c:
+                acc += d
+            elif acc > 0:
+                episodes.append(acc)
+                acc = 0.0
+        if acc > 0:
+            episodes.append(acc)
+        out[f"plate.impulse_total_{s}"] = float(result[f"plate.J_{s}"][-1] - result[f"plate.J_{s}"][0])
+        out[f"plate.impacts_{s}"] = float(len(episodes))
+        out[f"plate.impulse_max_{s}"] = float(max(episodes)) if episodes else 0.0
+        out[f"plate.P_lp_{s}"] = float(low_passed(result, f"plate.J_{s}", cutoff)[1].max())
+        out[f"shoe.F_lp_{s}"] = float(low_passed(result, f"shoe.J_{s}", cutoff)[1].max())
+    return out
+
+
+def steady_amplitude(t: np.ndarray, x: np.ndarray, t_from: float, t_to: float | None = None) -> float:
+    """Half the peak-to-peak of x over t_from <= t <= t_to (units of x)."""
+    m = (t >= t_from) & (t <= (t_to if t_to is not None else t[-1]))
+    if not m.any():
+        raise ValueError(f"no samples between t = {t_from} and {t_to}")
+    return 0.5 * float(x[m].max() - x[m].min())

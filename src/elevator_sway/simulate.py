@@ -1,0 +1,161 @@
+"""The Python API: run a named experiment or any scenario, get the time series back.
+
+>>> import elevator_sway as es
+>>> res = es.simulate("stationary-bottom", es.Parameters(A_roof=0.05), duration=20)
+>>> res["rope.y_mid"].max()          # doctest: +SKIP
+>>> df = res.to_dataframe()           # needs pandas
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import measures
+from .experiments import Scenario, experiment
+from .parameters import Parameters
+from .solver import COLUMNS, UNITS, Solver
+
+__all__ = ["simulate", "Result"]
+
+
+@dataclass
+class Result:
+    """Time series of one run: ``result[name]`` is the column ``name`` (see :data:`elevator_sway.solver.COLUMNS`).
+
+    Attributes: ``data`` (n_samples, n_columns) array in SI units, ``columns``,
+    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt_max`` (the
+    stability bound [s]) and ``dt_limiter`` (what sets it).
+    """
+
+    data: np.ndarray
+    params: Parameters
+    scenario: Scenario
+    wall_time: float = 0.0
+    dt_max: float = float("nan")
+    dt_limiter: str = ""
+    columns: list[str] = field(default_factory=lambda: list(COLUMNS))
+    units: list[str] = field(default_factory=lambda: list(UNITS))
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.data[:, self.columns.index(name)]
+        except ValueError:
+            raise KeyError(f"no column {name!r}; columns: {', '.join(self.columns)}") from None
+
+    @property
+    def time(self) -> np.ndarray:
+        """Sample times [s]."""
+        return self["time"]
+
+    @property
+    def name(self) -> str:
+        return self.scenario.name
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated time per wall-clock time."""
+        return (self.time[-1] - self.time[0]) / self.wall_time if self.wall_time > 0 else float("inf")
+
+    def to_dataframe(self):
+        """The columns as a pandas DataFrame indexed by nothing (``time`` is a column); needs pandas."""
+        try:
+            import pandas as pd
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Result.to_dataframe needs pandas: pip install pandas") from e
+        return pd.DataFrame(self.data, columns=self.columns)
+
+    def peaks(self) -> dict[str, float]:
+        """Peak values of the main outputs (see :func:`elevator_sway.measures.peaks`)."""
+        return measures.peaks(self)
+
+    def save_csv(self, path: str | os.PathLike) -> Path:
+        """Write all columns to ``path`` (header row of names, SI units); atomic (temp file, then rename)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(",".join(self.columns) + "\n")
+                np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        return path
+
+    def plot(self, path: str | os.PathLike | None = None):
+        """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16)."""
+        from .plot import plot_result
+
+        return plot_result(self, path)
+
+
+def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters | None = None, *,
+             duration: float | None = None, progress: bool | None = None, **settings: Any) -> Result:
+    """Run the coupled model; returns a :class:`Result` (SI units).
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+        A named experiment (see :func:`elevator_sway.experiments.experiment_names`)
+        or a :class:`~elevator_sway.experiments.Scenario` built from any sway
+        signal and drive.
+    params : Parameters, optional
+        Model parameters (default: Table 1).
+    duration : float, optional
+        Simulated time [s]; default the experiment's own.
+    progress : bool, optional
+        Show a progress bar once a run has taken 2 s of wall time (default: only on a terminal).
+    **settings
+        Scenario settings of a named experiment (``landing``, ``v_max``, ``direction``, ...).
+    """
+    params = params or Parameters()
+    if isinstance(scenario, str):
+        if duration is not None:
+            settings["duration"] = duration
+        scenario = experiment(scenario, params, **settings)
+    elif settings:
+        raise TypeError("scenario settings apply to named experiments only; build the Scenario with them instead")
+    elif duration is not None:
+        scenario = Scenario(scenario.sway, scenario.drive, float(duration), scenario.actuator, scenario.name,
+                            scenario.description)
+    t0 = 0.0
+    start = _time.perf_counter()
+    inp0 = scenario.inputs(np.array([t0]))[0]
+    solver = Solver(params, float(inp0[2]), scenario.l_range, t0=t0, inputs0=inp0)
+    bar = None
+    if progress is not False:
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(scenario.duration, 3), unit="s sim", delay=2.0,
+                   desc=scenario.name, leave=False, disable=progress is None and not _stderr_is_tty())
+    last = [t0]
+
+    def tick(t: float) -> None:
+        if bar is not None:
+            bar.update(round(t - last[0], 3))
+            last[0] = t
+
+    try:
+        rows = solver.run(t0 + scenario.duration, scenario.inputs, on_chunk=tick)
+    finally:
+        if bar is not None:
+            bar.close()
+    data = np.vstack([solver.initial_record[None, :], rows])
+    return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter)
+
+
+def _stderr_is_tty() -> bool:
+    import sys
+
+    try:
+        return sys.stderr.isatty()
+    except Exception:  # noqa: BLE001
+        return False
