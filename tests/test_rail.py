@@ -57,6 +57,18 @@ def _reference_stiffness(p: Parameters, z: np.ndarray) -> sps.csc_matrix:
     return sps.csc_matrix((vals, (rows, cols)), shape=(n, n))
 
 
+def _reference_mass(p: Parameters, z: np.ndarray) -> sps.csc_matrix:
+    """Consistent Hermite mass matrix of the rail (rho_r per metre)."""
+    L = np.diff(z)
+    base = np.array([[156, 22, 54, -13], [22, 4, 13, -3], [54, 13, 156, -22], [-13, -3, -22, 4]], dtype=float)
+    powers = np.array([[0, 1, 0, 1], [1, 2, 1, 2], [0, 1, 0, 1], [1, 2, 1, 2]])
+    me = p.rho_rail / 420 * base[None] * L[:, None, None] ** (powers[None] + 1)
+    dofs = 2 * np.arange(L.size)[:, None] + np.arange(4)[None, :]
+    n = 2 * z.size
+    return sps.csc_matrix((me.ravel(), (np.repeat(dofs, 4, axis=1).ravel(), np.tile(dofs, (1, 4)).ravel())),
+                          shape=(n, n))
+
+
 def _reference_flexibility(p: Parameters, load_z: float, eval_z) -> np.ndarray:
     """Deflection at eval_z [m/N] under a unit point load at load_z, direct sparse solve K w = f."""
     eval_z = np.atleast_1d(np.asarray(eval_z, dtype=float))
@@ -108,6 +120,38 @@ def test_rail_modes_mass_normalised_and_stiffness_orthogonal(default_model):
     # the stiffness is the free-free beam plus k_b on every bracket's w (own assembly at the model's mesh)
     K_ref = _reference_stiffness(Parameters(), rm.node_z).toarray()
     assert_allclose(rm.stiffness, K_ref, rtol=1e-12, atol=1e-9 * np.abs(K_ref).max())
+
+
+def test_rail_mass_matrix_carries_the_rail_mass(default_model):
+    """Rigid translation and rotation see the rail's mass rho_r H and second moment rho_r H^3 / 3."""
+    p = Parameters()
+    rm = default_model
+    z = rm.node_z
+    translation = np.zeros(2 * z.size)
+    translation[0::2] = 1.0
+    rotation = np.zeros(2 * z.size)
+    rotation[0::2], rotation[1::2] = z, 1.0
+    assert_allclose(translation @ rm.mass @ translation, p.rho_rail * p.H, rtol=1e-12)
+    assert_allclose(rotation @ rm.mass @ rotation, p.rho_rail * p.H**3 / 3, rtol=1e-12)
+    assert_allclose(rm.mass, _reference_mass(p, z).toarray(), rtol=1e-12, atol=1e-12 * np.abs(rm.mass).max())
+    # the rigid motions bend nothing: only the springs resist them
+    assert_allclose(translation @ rm.stiffness @ translation, 69 * p.k_b, rtol=1e-9)
+
+
+def _reference_omega(p: Parameters, z: np.ndarray, k: int = 20) -> np.ndarray:
+    w2 = spla.eigsh(_reference_stiffness(p, z), k=k, M=_reference_mass(p, z), sigma=0.0, which="LM",
+                    return_eigenvectors=False)
+    return np.sqrt(np.sort(w2))
+
+
+def test_rail_frequencies_match_independent_eigensolve():
+    """Lowest 20 frequencies = own sparse eigensolve on the model's mesh (1e-8) and a 16-per-span mesh (0.1 %)."""
+    p = Parameters()
+    fine = rail.rail_model(Parameters(rail_elements_per_span=8, n_rail_modes=20))
+    assert_allclose(fine.omega, _reference_omega(p, fine.node_z), rtol=1e-8)
+    converged = _reference_omega(p, _reference_mesh(p, per_span=16))
+    assert_allclose(fine.omega, converged, rtol=1e-4)
+    assert_allclose(rail.rail_model(p).omega[:20], converged, rtol=1e-3)
 
 
 def test_rail_first_frequency_band(default_model):
@@ -190,8 +234,11 @@ def test_rail_residual_flexibility_makes_static_flexibility_exact():
     for n in counts[1:]:
         assert_allclose(full[n], full[counts[0]], rtol=1e-9)
         assert np.all(modal_only[n] >= modal_only[counts[0]] * (1 - 1e-12))
-    # the exact value is the independent direct solve (at the model's mesh nodes exactly, elsewhere to 1 %)
+    # the exact value is the independent direct solve: at mesh nodes (z = 0, 1.0) to round-off; inside an
+    # element (3.6, 165.6, 167.4) the Hermite interpolation of a point load is stiffer, by < 1 % at 4 per span
     reference = np.array([_reference_flexibility(Parameters(), zz, zz)[0] for zz in z])
+    assert_allclose(full[counts[0]][:2], reference[:2], rtol=1e-9)
+    assert np.all(full[counts[0]] <= reference * (1 + 1e-9))
     assert_allclose(full[counts[0]], reference, rtol=1e-2)
     # at the overhang (lower shoes of a car at the bottom landing) the kept modes alone miss a share
     # that shrinks with every added block of modes

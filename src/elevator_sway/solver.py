@@ -40,9 +40,11 @@ N_COLS = len(COLUMNS)
 _C_F, _C_P, _C_GAP, _C_L, _C_JF, _C_JP = 5, 9, 13, 17, 23, 27
 
 # carry vector: values that live across steps besides X, V, A, A_prev
+# time is origin + steps * dt (an integer count, so a run split into pieces is bit-identical to one run)
 K_T, K_DTPREV, K_SPLITS, K_STEPS = 0, 1, 2, 3
 K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD = 4, 8, 12, 16, 20
-CARRY_SIZE = 24
+K_T0 = 24
+CARRY_SIZE = 25
 
 STATUS_OK, STATUS_NONFINITE, STATUS_GROWTH = 0, 1, 2
 # physical bounds beyond which a run has diverged, not merely shaken hard
@@ -124,7 +126,6 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     phi_low = np.empty(model.n_modes)
     shoes_new = np.empty_like(shoes)
     inp = np.empty(inputs.shape[1])
-    t0 = carry[K_T]
     n_rec = 0
     status = STATUS_OK
     F_rope = 0.0
@@ -167,7 +168,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
             if done > 1.0 - 1e-12:
                 done = 1.0
         carry[K_STEPS] += 1.0
-        carry[K_T] = t0 + (k + 1) * dt
+        carry[K_T] = carry[K_T0] + carry[K_STEPS] * dt
         if (k + 1) % record_every == 0:
             status = _check(X, model)
             if status != STATUS_OK:
@@ -255,6 +256,7 @@ class Solver:
         self.A_prev = self.A.copy()  # one-step start (psi = phi = 0 on the first step)
         self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_T] = t0
+        self.carry[K_T0] = t0
         self.carry[K_DTPREV] = params.dt
         self.carry[K_FPREV:K_FPREV + 4] = self.shoes[:, S_FORCE]
         self.carry[K_PPREV:K_PPREV + 4] = self.shoes[:, S_P]
@@ -296,7 +298,7 @@ class Solver:
         done = 0
         while done < n_total:
             n = min(chunk, n_total - done)
-            t = self.time + p.dt * np.arange(n + 1)
+            t = self.carry[K_T0] + p.dt * (self.carry[K_STEPS] + np.arange(n + 1))
             inputs = np.ascontiguousarray(input_fn(t), dtype=float)
             if inputs.shape != (n + 1, len(system.INPUTS)):
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
