@@ -12,7 +12,7 @@ TABLE1 = {
     "h_T": 1.8, "h_B": 1.8, "k_sr": 4e4, "c_sr": 200.0, "k_rr": 4e5, "k_cr": 4e7, "E_rail": 2.1e11,
     "I_rail": 1e-6, "rho_rail": 13.54, "l_span": 2.5, "k_b": 3e6, "d0": 0.005, "f0": 120.0, "g": 9.81,
     "T1": 4.0, "A_roof": 0.1, "c_rope": 0.13, "zeta_rail": 0.02, "H": 171.0, "storey_height": 3.0,
-    "n_landings": 55, "n_rope_segments": 100, "zhai_psi": 0.5, "zhai_phi": 0.5,
+    "n_landings": 55, "zhai_psi": 0.5, "zhai_phi": 0.5,
 }
 
 # every name MODEL.md §2 "Names" fixes for the Parameters object
@@ -123,12 +123,21 @@ MASSES = ["rho_rope", "m_car", "J_car", "rho_rail"]
 STIFFNESSES = ["k_sr", "k_rr", "k_cr", "k_b", "E_rope", "E_rail", "I_rail"]
 
 
-@pytest.mark.parametrize("name", LENGTHS + MASSES + STIFFNESSES + ["dt", "T1", "g"])
+@pytest.mark.parametrize("name", LENGTHS + MASSES + STIFFNESSES + ["dt_cap", "T1", "g", "output_interval"])
 @pytest.mark.parametrize("value", [0.0, -1.0, -1e-12])
 def test_zero_or_negative_physical_quantities_rejected(name, value):
-    """Zero or negative lengths, masses, stiffnesses (and dt, T1, g) raise ParameterError naming the field."""
+    """Zero or negative lengths, masses, stiffnesses (and dt_cap, T1, g) raise ParameterError naming the field."""
     with pytest.raises(ParameterError, match=rf"\b{name}\b"):
         Parameters(**{name: value})
+
+
+def test_dt_zero_means_automatic_negative_rejected():
+    """dt = 0 (automatic step) is accepted; a negative dt is refused naming dt."""
+    assert Parameters(dt=0.0).dt == 0.0
+    assert Parameters(dt=2e-4).dt == 2e-4
+    for bad in (-1e-4, -1.0):
+        with pytest.raises(ParameterError, match=r"\bdt\b"):
+            Parameters(dt=bad)
 
 
 @pytest.mark.parametrize("name", [r["name"] for r in NUMERIC_ROWS if _is_int(r["name"])])
@@ -226,9 +235,6 @@ def test_parse_value():
         Parameters.parse_value("m_car", "heavy")
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError,
-                   reason="src bug: parameters.py parse_value returns float(text) for int fields "
-                                       "although its docstring promises the field's type")
 def test_parse_value_returns_field_type():
     """parse_value gives an int for integer fields and rejects a fraction there (its docstring's promise)."""
     assert type(Parameters.parse_value("n_ropes", "6")) is int

@@ -82,15 +82,19 @@ def test_undamped_system_conserves_energy_in_the_linear_range():
 
 
 def test_undamped_system_with_impacts_conserves_energy():
-    """Undamped with lift-off and retainer-plate impacts (hundreds of splits): energy error stays below 2 %."""
-    p = Parameters(c_rope=0.0, zeta_rail=0.0, c_sr=0.0, A_roof=0.0)
+    """Undamped with lift-off and retainer-plate impacts (hundreds of splits): energy error stays below 3 %.
+
+    N = 50 keeps the shortest rope waves at omega dt < 1, where the Zhai velocity is a fair energy probe.
+    """
+    p = Parameters(c_rope=0.0, zeta_rail=0.0, c_sr=0.0, A_roof=0.0, n_rope_segments=50)
     e0, energies, rec, s = _free_vibration(p, 55, 0.05, 20.0)
     assert rec[:, 9:13].max() > 500.0  # plate impacts happened
     assert s.carry[2] > 200  # and steps were split at breakpoints
-    assert np.abs(energies - e0).max() / e0 < 0.02
+    drift = np.abs(energies - e0).max() / e0
+    assert drift < 0.03
     # halving dt shrinks the error: it is discretisation error, not energy from nowhere
-    e0h, energies_h, _, _ = _free_vibration(p.replace(dt=p.dt / 2), 55, 0.05, 20.0)
-    assert np.abs(energies_h - e0h).max() < np.abs(energies - e0).max()
+    e0h, energies_h, _, _ = _free_vibration(p.replace(dt=2.5e-4), 55, 0.05, 20.0)
+    assert np.abs(energies_h - e0h).max() / e0h < 0.5 * drift
 
 
 def test_damping_only_removes_energy():

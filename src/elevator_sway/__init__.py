@@ -15,12 +15,16 @@ See MODEL.md for the equations; one module per physical part:
 - :mod:`.solver`   compiled time stepping, breakpoint splitting, guards
 - :mod:`.experiments`, :mod:`.simulate`, :mod:`.measures`, :mod:`.cli`
 """
-from .building import SineSway, TabulatedSway, mode_shape
-from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names
-from .parameters import ParameterError, Parameters, parameter_table
-from .profile import Profile, ProfileError, stage_times
-from .simulate import Result, simulate
-from .solver import COLUMNS, DivergenceError, InputError
+from ._jitcache import ensure_fresh_cache
+
+ensure_fresh_cache()
+
+from .building import SineSway, TabulatedSway, mode_shape  # noqa: E402
+from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names  # noqa: E402
+from .parameters import ParameterError, Parameters, parameter_table  # noqa: E402
+from .profile import Profile, ProfileError, stage_times  # noqa: E402
+from .simulate import Result, simulate  # noqa: E402
+from .solver import COLUMNS, DivergenceError, InputError  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -56,7 +56,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     imp = measures.impact_measures(result)
     print(f"{args.experiment}: {result.scenario.description}")
     print(f"  simulated {result.time[-1]:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
-          f"{result.real_time_factor:.0f}), dt = {params.dt:g} s (stability bound {result.dt_max:.3g} s, "
+          f"{result.real_time_factor:.0f}), dt = {result.dt:.4g} s (stability bound {result.dt_max:.3g} s, "
           f"{result.dt_limiter})")
     print(f"  peak |rope midpoint| {pk['rope.y_mid']:.4f} m, |car y| {1e3 * pk['car.y']:.3f} mm, "
           f"|car a_y| {pk['car.a_y']:.4f} m/s2")

@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal
 
-__all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude", "SHOES",
-           "DEFAULT_CUTOFF"]
+__all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
+           "steady_force_amplitude", "steady_window", "SHOES", "DEFAULT_CUTOFF"]
 
 SHOES = ("UL", "UR", "LL", "LR")
 DEFAULT_CUTOFF = 20.0
@@ -97,3 +97,29 @@ def steady_amplitude(t: np.ndarray, x: np.ndarray, t_from: float, t_to: float | 
     if not m.any():
         raise ValueError(f"no samples between t = {t_from} and {t_to}")
     return 0.5 * float(x[m].max() - x[m].min())
+
+
+def steady_window(result) -> tuple[float, float]:
+    """The window [s] in which a run's response is steady: the last half of a parked run, the cruise of a drive run."""
+    drive = result.scenario.drive
+    if hasattr(drive, "times"):  # a seven-stage Profile: the constant-speed stage
+        start = drive.t_start + 2 * drive.times.t_j + drive.times.t_a
+        return start, start + drive.times.t_v
+    t = result["time"]
+    return 0.5 * (t[0] + t[-1]), t[-1]
+
+
+def steady_force_amplitude(result, shoe: str = "UL", window: tuple[float, float] | None = None) -> float:
+    """Steady contact-force amplitude of a shoe [N]: sqrt(2) x RMS of the force fluctuation in the steady window.
+
+    Uses the interval-mean force from the cumulative impulse (so every impact
+    inside an output interval counts, whatever the output rate); for a sine it
+    is the sine's amplitude. Unlike the peak of an impact-laden force it
+    converges with dt, N and the mode count (tests/test_convergence.py).
+    """
+    a, b = window if window is not None else steady_window(result)
+    t, f = interval_mean_force(result, f"shoe.J_{shoe}")
+    m = (t >= a) & (t <= b)
+    if m.sum() < 2:
+        raise ValueError(f"no samples in the steady window [{a}, {b}] s")
+    return float(np.sqrt(2.0) * np.std(f[m]))

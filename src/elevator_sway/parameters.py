@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -70,15 +71,19 @@ class Parameters:
     T1: float = _p(4.0, "s", "building fundamental period", 0.2, 30.0)
     A_roof: float = _p(0.1, "m", "roof sway amplitude of the paper's sine", 0.0, 5.0)
     # --- numerics (MODEL.md §3, §6, §9) ---
-    n_rope_segments: int = _p(100, "1", "rope segments N (xi grid)", 4, 2000)
-    n_rail_modes: int = _p(80, "1", "rail modes kept per rail", 1, 5000)
+    n_rope_segments: int = _p(200, "1", "rope segments N (xi grid); 200 converges the lower-shoe forces of a run", 4, 2000)
+    n_rail_modes: int = _p(138, "1", "rail modes kept per rail (138 = the two lowest bands, up to 126 Hz)", 1, 5000)
     rail_elements_per_span: int = _p(4, "1", "Hermite beam elements per rail span", 1, 64)
     rail_residual_flexibility: bool = _p(True, "1", "add the static flexibility of the dropped rail modes at the shoes")
     rope_hitch_moment: bool = _p(True, "1", "include the restoring moment -T(1) h_T theta of the rope pull [choice]")
-    dt: float = _p(5e-4, "s", "Zhai time step", 0.0, 0.05, lo_open=True)
+    dt: float = _p(0.0, "s", "Zhai time step; 0 = automatic: largest output_interval/k <= min(dt_cap, 0.9 stability bound)",
+                   0.0, 0.05)
+    dt_cap: float = _p(5e-4, "s", "largest step the automatic dt may take (accuracy, shown converged)", 0.0, 0.05, lo_open=True)
     zhai_psi: float = _p(0.5, "1", "Zhai parameter psi (displacement)", 0.0, 1.0)
     zhai_phi: float = _p(0.5, "1", "Zhai parameter phi (velocity); must not exceed psi", 0.0, 1.0)
-    zhai_split_min: float = _p(0.2, "1", "smallest step fraction a breakpoint split may create (smaller parts cost accuracy)", 0.0, 0.5)
+    zhai_split_min: float = _p(0.1, "1", "smallest step fraction a breakpoint split may create", 0.0, 0.5)
+    zhai_ratio_power: int = _p(-1, "1", "variable-step weights after a split: -1 = 1/r (default), +1 = r (MODEL.md §9)",
+                               -1, 1)
     output_interval: float = _p(0.005, "s", "spacing of the recorded output samples", 0.0, 10.0, lo_open=True)
 
     def __post_init__(self) -> None:
@@ -90,14 +95,13 @@ class Parameters:
                 object.__setattr__(self, f.name, bool(value))
                 continue
             if f.type in ("int", int):
-                if isinstance(value, bool) or not isinstance(value, (int, float)) or not float(value).is_integer():
+                if isinstance(value, bool) or not isinstance(value, numbers.Real) or not float(value).is_integer():
                     raise ParameterError(f"{f.name} = {value!r}: must be an integer in {_range_text(f)}")
                 value = int(value)
             else:
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise ParameterError(f"{f.name} = {value!r}: must be a number in {_range_text(f)}") from None
+                if isinstance(value, (bool, str)) or not isinstance(value, numbers.Real):
+                    raise ParameterError(f"{f.name} = {value!r}: must be a number in {_range_text(f)}")
+                value = float(value)
             object.__setattr__(self, f.name, value)
             if not math.isfinite(value) or not _in_range(f, value):
                 raise ParameterError(f"{f.name} = {value!r} [{f.metadata['unit']}] is outside the allowed range "
@@ -105,6 +109,9 @@ class Parameters:
         self._check_combinations()
 
     def _check_combinations(self) -> None:
+        if self.zhai_ratio_power not in (-1, 1):
+            raise ParameterError(f"zhai_ratio_power = {self.zhai_ratio_power}: must be -1 (1/r weights) or +1 "
+                                 "(r weights, MODEL.md §9)")
         if self.zhai_psi < self.zhai_phi:
             raise ParameterError(f"zhai_psi = {self.zhai_psi} < zhai_phi = {self.zhai_phi}: the Zhai scheme is "
                                  "unstable for psi < phi (MODEL.md §9); use zhai_psi >= zhai_phi")
@@ -192,6 +199,10 @@ class Parameters:
             number = float(text)
         except ValueError:
             raise ParameterError(f"{name} = {text!r}: not a number") from None
+        if kind in ("int", int):
+            if not number.is_integer():
+                raise ParameterError(f"{name} = {text!r}: must be an integer")
+            return int(number)
         return number
 
     def as_dict(self) -> dict[str, Any]:

@@ -9,6 +9,7 @@ when the car goes down (MODEL.md §1).
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,7 +51,7 @@ def stage_times(l_total: float, t_total: float, v_max: float, a_max: float) -> S
     quantity when a stage time comes out negative or an input is out of range.
     """
     for name, value in (("l_total", l_total), ("t_total", t_total), ("v_max", v_max), ("a_max", a_max)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
             raise ProfileError(f"{name} = {value!r} must be a finite number > 0")
     if a_max > A_MAX_LIMIT:
         raise ProfileError(f"a_max = {a_max} m/s2 exceeds the allowed {A_MAX_LIMIT} m/s2 (MODEL.md §8)")
@@ -63,7 +64,9 @@ def stage_times(l_total: float, t_total: float, v_max: float, a_max: float) -> S
             raise ProfileError(
                 f"l_total = {l_total} m, t_total = {t_total} s, v_max = {v_max} m/s, a_max = {a_max} m/s2 give a "
                 f"negative stage time {name} = {value:.4g} s: no seven-stage profile fits; "
-                f"need l_total/v_max + v_max/a_max <= t_total <= l_total/v_max + 2 v_max/a_max")
+                f"need l_total/v_max + v_max/a_max <= t_total <= min(l_total/v_max + 2 v_max/a_max, "
+                f"2 l_total/v_max) = [{l_total / v_max + v_max / a_max:.4g}, "
+                f"{min(l_total / v_max + 2 * v_max / a_max, 2 * l_total / v_max):.4g}] s")
     return StageTimes(max(t_j, 0.0), max(t_a, 0.0), max(t_v, 0.0))
 
 

@@ -29,7 +29,7 @@ from numba import njit
 from .building import mode_shape
 
 __all__ = ["RailModel", "rail_model", "bracket_heights", "rail_mesh", "beam_matrices", "mode_shape_at",
-           "hermite_weights", "modal_values", "static_deflection_fe"]
+           "hermite_weights", "hermite_weights_lookup", "element_lookup", "modal_values", "static_deflection_fe"]
 
 
 def bracket_heights(H: float, l_span: float) -> np.ndarray:
@@ -80,7 +80,8 @@ class RailModel:
     omega : (n_modes,) circular frequencies of the kept modes [rad/s], ascending.
     phi : (n_dof, n_modes) mass-normalised mode shapes at the DOFs (w in 1/sqrt(kg), slope in 1/(m sqrt(kg))).
     bracket_forcing : (n_modes,) b_n = sum_j k_b psi(z_j) phi_n(z_j): modal force per metre of roof sway [N/(m sqrt(kg))].
-    residual_blocks : (n_elem, 4, 4) element blocks of the residual flexibility R [m/N ...].
+    residual : (n_dof, n_dof) residual flexibility R = K^-1 - Phi Omega^-2 Phi^T of the dropped modes [m/N ...].
+    residual_blocks : (n_elem, 4, 4) its element diagonal blocks.
     residual_bracket : (n_dof,) static response of the dropped modes to unit roof sway [m/m].
     omega_all : (n_dof,) all FE frequencies [rad/s] (for reporting the truncation).
     stiffness, mass : the assembled FE matrices (bracket springs included in stiffness).
@@ -91,6 +92,7 @@ class RailModel:
     omega: np.ndarray
     phi: np.ndarray
     bracket_forcing: np.ndarray
+    residual: np.ndarray
     residual_blocks: np.ndarray
     residual_bracket: np.ndarray
     omega_all: np.ndarray
@@ -105,12 +107,15 @@ class RailModel:
         """Kept mode shapes at heights ``z``: array (len(z), n_modes) [1/sqrt(kg)]."""
         return mode_shape_at(self.node_z, self.phi, z)
 
-    def residual_flexibility(self, z) -> np.ndarray:
-        """R(z, z): point flexibility of the dropped modes at heights ``z`` [m/N]."""
+    def residual_flexibility(self, z, z2=None) -> np.ndarray:
+        """R(z, z2): flexibility of the dropped modes between heights ``z`` and ``z2`` (default z2 = z) [m/N]."""
+        z = np.atleast_1d(np.asarray(z, dtype=float))
+        z2 = z if z2 is None else np.broadcast_to(np.asarray(z2, dtype=float), z.shape)
         out = []
-        for zz in np.atleast_1d(z):
-            e, w = _weights_py(self.node_z, float(zz))
-            out.append(w @ self.residual_blocks[e] @ w)
+        for za, zb in zip(z, z2):
+            ea, wa = _weights_py(self.node_z, float(za))
+            eb, wb = _weights_py(self.node_z, float(zb))
+            out.append(wa @ self.residual[2 * ea:2 * ea + 4, 2 * eb:2 * eb + 4] @ wb)
         return np.array(out)
 
     def static_flexibility(self, z) -> np.ndarray:
@@ -122,6 +127,19 @@ class RailModel:
 def _weights_py(node_z: np.ndarray, z: float) -> tuple[int, np.ndarray]:
     e, n1, n2, n3, n4 = hermite_weights(node_z, z)
     return e, np.array([n1, n2, n3, n4])
+
+
+@njit(cache=True, inline='always')
+def _weights_in(node_z, e, z):
+    L = node_z[e + 1] - node_z[e]
+    x = (z - node_z[e]) / L
+    if x < 0.0:
+        x = 0.0
+    elif x > 1.0:
+        x = 1.0
+    x2 = x * x
+    x3 = x2 * x
+    return e, 1.0 - 3.0 * x2 + 2.0 * x3, L * (x - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, L * (x3 - x2)
 
 
 @njit(cache=True, inline='always')
@@ -144,15 +162,32 @@ def hermite_weights(node_z, z):
             else:
                 hi = mid
         e = lo
-    L = node_z[e + 1] - node_z[e]
-    x = (z - node_z[e]) / L
-    if x < 0.0:
-        x = 0.0
-    elif x > 1.0:
-        x = 1.0
-    x2 = x * x
-    x3 = x2 * x
-    return e, 1.0 - 3.0 * x2 + 2.0 * x3, L * (x - 2.0 * x2 + x3), 3.0 * x2 - 2.0 * x3, L * (x3 - x2)
+    return _weights_in(node_z, e, z)
+
+
+def element_lookup(node_z: np.ndarray) -> tuple[np.ndarray, float]:
+    """A table of the element under each bucket of a uniform grid (bucket = half the shortest element) [-, m]."""
+    step = 0.5 * float(np.min(np.diff(node_z)))
+    edges = node_z[0] + step * np.arange(int(np.ceil((node_z[-1] - node_z[0]) / step)) + 1)
+    table = np.clip(np.searchsorted(node_z, edges, side="right") - 1, 0, node_z.size - 2)
+    return table.astype(np.int64), step
+
+
+@njit(cache=True, inline='always')
+def hermite_weights_lookup(node_z, lookup, step, z):
+    """:func:`hermite_weights` in O(1) through the table of :func:`element_lookup`."""
+    n = node_z.size
+    if z <= node_z[0]:
+        return _weights_in(node_z, 0, z)
+    if z >= node_z[n - 1]:
+        return _weights_in(node_z, n - 2, z)
+    k = int((z - node_z[0]) / step)
+    if k >= lookup.size:
+        k = lookup.size - 1
+    e = lookup[k]
+    while e < n - 2 and z >= node_z[e + 1]:
+        e += 1
+    return _weights_in(node_z, e, z)
 
 
 @njit(cache=True, fastmath=True, inline='always')
@@ -206,7 +241,8 @@ def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k
         blocks[e] = residual[2 * e:2 * e + 4, 2 * e:2 * e + 4]
     residual_bracket = residual @ f_bracket
     return RailModel(node_z=node_z, bracket_z=zb, omega=omega, phi=phi, bracket_forcing=bracket_forcing,
-                     residual_blocks=np.ascontiguousarray(blocks), residual_bracket=residual_bracket,
+                     residual=np.ascontiguousarray(residual), residual_blocks=np.ascontiguousarray(blocks),
+                     residual_bracket=residual_bracket,
                      omega_all=np.sqrt(w2), stiffness=K, mass=M)
 
 
@@ -223,8 +259,13 @@ def static_deflection_fe(params, load_z: float, load: float, elements_per_span: 
     ``elements_per_span`` defaults to the model's setting; the load height
     becomes a mesh node so the solution is exact for the Hermite beam.
     """
+    if not 0.0 <= load_z <= params.H:
+        raise ValueError(f"load_z = {load_z} m lies outside the rail [0, {params.H}] m")
     eps = elements_per_span or params.rail_elements_per_span
-    node_z = np.unique(np.concatenate([rail_mesh(params.H, params.l_span, eps), [load_z]]))
+    mesh = rail_mesh(params.H, params.l_span, eps)
+    if np.min(np.abs(mesh - load_z)) > 1e-9 * params.l_span:  # a new node, unless one is already there
+        mesh = np.sort(np.concatenate([mesh, [load_z]]))
+    node_z = mesh
     K, _ = beam_matrices(node_z, params.E_rail * params.I_rail, params.rho_rail)
     for z in bracket_heights(params.H, params.l_span):
         i = int(np.argmin(np.abs(node_z - z)))

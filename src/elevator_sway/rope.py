@@ -77,17 +77,28 @@ def rope_accelerations(X, V, n_seg, q0, q0d, qN, qNd, l, v, a, rho, m_car, g, c,
     inv_h2 = 1.0 / (h * h)
     inv_2h = 0.5 / h
     last = n_seg - 2  # index of q_{N-1} in X
-    for j in range(last + 1):  # j = i - 1, node i = j + 1
-        s = 1.0 - (j + 1) * h
-        qm = X[j - 1] if j > 0 else q0
-        qp = X[j + 1] if j < last else qN
-        qdm = V[j - 1] if j > 0 else q0d
-        qdp = V[j + 1] if j < last else qNd
-        q_xixi = (qp - 2.0 * X[j] + qm) * inv_h2
-        q_xi = (qp - qm) * inv_2h
-        q_xit = (qdp - qdm) * inv_2h
-        out[j] = ((k0 + k1 * s - k2 * s * s) * q_xixi + (d0 + d1 * s) * q_xi + e1 * s * q_xit
-                  - c_t * V[j])
+    # end nodes (their neighbours are the boundary values), then a branch-free interior loop
+    out[0] = _node(1.0 - h, q0, X[0], X[1] if last > 0 else qN, q0d, V[1] if last > 0 else qNd, V[0],
+                   k0, k1, k2, d0, d1, e1, c_t, inv_h2, inv_2h)
+    if last > 0:
+        out[last] = _node(h, X[last - 1], X[last], qN, V[last - 1], qNd, V[last],
+                          k0, k1, k2, d0, d1, e1, c_t, inv_h2, inv_2h)
+    # interior nodes i = 2 ... N-2 through shifted views (0-based loops the compiler vectorises)
+    Xm, Xc, Xp = X[0:last - 1], X[1:last], X[2:last + 1]
+    Vm, Vc, Vp = V[0:last - 1], V[1:last], V[2:last + 1]
+    oc = out[1:last]
+    for j in range(last - 1):  # node i = j + 2, s = 1 - xi_i
+        s = 1.0 - (j + 2) * h
+        oc[j] = _node(s, Xm[j], Xc[j], Xp[j], Vm[j], Vp[j], Vc[j], k0, k1, k2, d0, d1, e1, c_t, inv_h2, inv_2h)
+
+
+@njit(cache=True, fastmath=True, inline='always')
+def _node(s, qm, qi, qp, qdm, qdp, qdi, k0, k1, k2, d0, d1, e1, c_t, inv_h2, inv_2h):
+    """q_tt at one node from its neighbours (central differences in xi)."""
+    q_xixi = (qp - 2.0 * qi + qm) * inv_h2
+    q_xi = (qp - qm) * inv_2h
+    q_xit = (qdp - qdm) * inv_2h
+    return (k0 + k1 * s - k2 * s * s) * q_xixi + (d0 + d1 * s) * q_xi + e1 * s * q_xit - c_t * qdi
 
 
 @njit(cache=True, inline='always')
@@ -127,6 +138,8 @@ def string_frequencies(l: float, m_car: float, rho: float, g: float, n: int = 3)
     roots = []
     w = 0.05 * dw
     while len(roots) < n:
+        if w > (n + 2) * dw * 4:
+            raise RuntimeError(f"string_frequencies: found only {len(roots)} of {n} roots")
         w_next = w + 0.05 * dw
         if det(w) * det(w_next) < 0:
             roots.append(optimize.brentq(det, w, w_next, xtol=1e-14))

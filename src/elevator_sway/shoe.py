@@ -22,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-__all__ = ["contact_force", "plate_force", "plate_gap", "solve_approach", "breakpoints_modal", "shoe_potential",
-           "force_law"]
+__all__ = ["contact_force", "plate_force", "plate_gap", "solve_approach", "solve_pair", "breakpoints_modal",
+           "shoe_potential", "force_law"]
 
 
 @njit(cache=True)
@@ -71,12 +71,55 @@ def solve_approach(delta_m, R, f0, k_e, k_cr, delta0, d0):
     return delta, f0 + k_e * delta + k_cr * (delta - d0)
 
 
+@njit(cache=True, inline='always')
+def _branch_law(delta, f0, k_e, k_cr, delta0, d0):
+    """(offset c, slope k) of the force-law branch that contains Delta: F = c + k Delta."""
+    if delta <= -delta0:
+        return 0.0, 0.0
+    if delta <= d0:
+        return f0, k_e
+    return f0 - k_cr * d0, k_e + k_cr
+
+
+@njit(cache=True, inline='always')
+def solve_pair(dm1, dm2, R11, R12, R22, f0, k_e, k_cr, delta0, d0):
+    """Solve the two shoes of one rail together: Delta + R F(Delta) = Delta_m with the 2x2 residual flexibility R.
+
+    R = [[R11, R12], [R12, R22]] [m/N] couples the upper and lower shoe through
+    the dropped rail modes. The law is monotone and R positive semidefinite, so
+    the solution is unique; starting from the uncoupled solution, the branch
+    pair is updated until it is consistent (one or two passes in practice).
+    Returns (Delta1, F1, Delta2, F2) [m, N].
+    """
+    d1, F1 = solve_approach(dm1, R11, f0, k_e, k_cr, delta0, d0)
+    d2, F2 = solve_approach(dm2, R22, f0, k_e, k_cr, delta0, d0)
+    if R12 == 0.0:
+        return d1, F1, d2, F2
+    c1, k1 = _branch_law(d1, f0, k_e, k_cr, delta0, d0)
+    c2, k2 = _branch_law(d2, f0, k_e, k_cr, delta0, d0)
+    for _ in range(8):
+        # (I + R K) Delta = Delta_m - R c
+        a11, a12 = 1.0 + R11 * k1, R12 * k2
+        a21, a22 = R12 * k1, 1.0 + R22 * k2
+        b1 = dm1 - R11 * c1 - R12 * c2
+        b2 = dm2 - R12 * c1 - R22 * c2
+        det = a11 * a22 - a12 * a21
+        d1 = (b1 * a22 - a12 * b2) / det
+        d2 = (a11 * b2 - a21 * b1) / det
+        n1, m1 = _branch_law(d1, f0, k_e, k_cr, delta0, d0)
+        n2, m2 = _branch_law(d2, f0, k_e, k_cr, delta0, d0)
+        if m1 == k1 and m2 == k2:
+            break
+        c1, k1, c2, k2 = n1, m1, n2, m2
+    return d1, c1 + k1 * d1, d2, c2 + k2 * d2
+
+
 @njit(cache=True)
 def shoe_potential(delta, force, R, k_e, k_cr, delta0, d0):
     """Elastic energy of a shoe and of the rail's residual flexibility under it [J].
 
     integral of F dDelta from lift-off (0.5 k_e (Delta + delta0)^2 + 0.5 k_cr (Delta - d0)^2 beyond d0)
-    plus 0.5 R F^2.
+    plus 0.5 R F^2 (the cross term of two coupled shoes is added by the caller).
     """
     if delta <= -delta0:
         return 0.0

@@ -29,8 +29,8 @@ class Result:
     """Time series of one run: ``result[name]`` is the column ``name`` (see :data:`elevator_sway.solver.COLUMNS`).
 
     Attributes: ``data`` (n_samples, n_columns) array in SI units, ``columns``,
-    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt_max`` (the
-    stability bound [s]) and ``dt_limiter`` (what sets it).
+    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt`` (the step
+    used [s]), ``dt_max`` (the stability bound [s]) and ``dt_limiter`` (what sets it).
     """
 
     data: np.ndarray
@@ -39,6 +39,7 @@ class Result:
     wall_time: float = 0.0
     dt_max: float = float("nan")
     dt_limiter: str = ""
+    dt: float = float("nan")
     columns: list[str] = field(default_factory=lambda: list(COLUMNS))
     units: list[str] = field(default_factory=lambda: list(UNITS))
 
@@ -149,7 +150,7 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
         if bar is not None:
             bar.close()
     data = np.vstack([solver.initial_record[None, :], rows])
-    return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter)
+    return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter, solver.dt)
 
 
 def _stderr_is_tty() -> bool:

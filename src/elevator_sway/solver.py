@@ -15,16 +15,16 @@ turns a bad status into :class:`DivergenceError`.
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 from numba import njit
 
 from . import rope, system, zhai
 from .parameters import ParameterError, Parameters
-from .system import S_FORCE, S_MODAL, S_LIFT, S_P, S_PLATE, S_DELTA
+from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
 
-__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "stability_bound", "advance"]
+__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "stability_bound", "automatic_dt", "advance"]
 
 COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"]
            + [f"shoe.F_{s}" for s in system.SHOES] + [f"plate.P_{s}" for s in system.SHOES]
@@ -109,7 +109,7 @@ def _check(X, model):
 
 @njit(cache=True)
 def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi,
-            split_min, records):
+            split_min, ratio_power, records):
     """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written, shoe data).
 
     ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
@@ -124,6 +124,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     An = np.empty(n)
     phi_up = np.empty(model.n_modes)
     phi_low = np.empty(model.n_modes)
+    z_cache = np.full(2, system.Z_UNSET)
     shoes_new = np.empty_like(shoes)
     inp = np.empty(inputs.shape[1])
     n_rec = 0
@@ -134,10 +135,11 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
         n_split = 0
         while done < 1.0:
             h = (1.0 - done) * dt
-            r = h / carry[K_DTPREV]
+            r = zhai.step_weight(h, carry[K_DTPREV], ratio_power)
             zhai.predict(X, V, A, A_prev, h, r, psi, phi, Xn, Vn)
-            inp[:] = inputs[k + 1]
-            F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, shoes_new, An)
+            for j in range(inp.size):
+                inp[j] = inputs[k + 1, j]
+            F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, z_cache, shoes_new, An)
             # breakpoints (MODEL.md §9): split at the first lift-off / plate crossing inside the step
             alpha = 1.0
             for s in range(4):
@@ -146,10 +148,10 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
                 alpha = min(alpha, a1, a2)
             if alpha < 1.0 and n_split < 4 and alpha * h > split_min * dt and (1.0 - alpha) * h > split_min * dt:
                 h = alpha * h
-                r = h / carry[K_DTPREV]
+                r = zhai.step_weight(h, carry[K_DTPREV], ratio_power)
                 zhai.predict(X, V, A, A_prev, h, r, psi, phi, Xn, Vn)
                 _input_at(inputs, k, done + h / dt, inp)
-                F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, shoes_new, An)
+                F_rope = system.accelerations(Xn, Vn, inp, model, phi_up, phi_low, z_cache, shoes_new, An)
                 n_split += 1
                 carry[K_SPLITS] += 1.0
             # accept the (sub)step
@@ -193,7 +195,9 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     the rope's tridiagonal stiffness by Gershgorin at the shortest rope, the
     highest kept rail mode, and a shoe with its retainer plate on the rail (the
     series stiffness of k_e + k_cr and the residual rail flexibility, acting on
-    the kept rail modes and the car) anywhere in the travelled range.
+    the kept rail modes and the car) anywhere in the travelled range. With
+    breakpoint splitting on, the limit is the split-safe one of
+    :func:`elevator_sway.zhai.split_stability_limit` (about 1/w), else Zhai's 2/w.
     """
     h = 1.0 / model.n_seg
     seg = l_min * h
@@ -212,7 +216,17 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     candidates = {"rope segments": omega_rope, "highest rail mode": omega_rail,
                   "retainer-plate contact": omega_contact}
     limiter = max(candidates, key=candidates.get)
-    return zhai.stability_limit(candidates[limiter], 0.0, params.zhai_psi, params.zhai_phi), limiter
+    omega_max = candidates[limiter]
+    if params.zhai_split_min >= 0.5:  # no step is ever split: the uniform Zhai limit
+        return zhai.stability_limit(omega_max, 0.0, params.zhai_psi, params.zhai_phi), limiter
+    return zhai.split_stability_limit(omega_max, params.zhai_psi, params.zhai_phi, params.zhai_ratio_power), limiter
+
+
+def automatic_dt(dt_max: float, output_interval: float, dt_cap: float, safety: float = 0.9) -> float:
+    """The automatic step [s]: the largest output_interval / k (k = 1, 2, ...) not above min(dt_cap, safety dt_max)."""
+    limit = min(dt_cap, safety * dt_max)
+    k = max(1, math.ceil(output_interval / limit - 1e-9))
+    return output_interval / k
 
 
 class Solver:
@@ -243,8 +257,9 @@ class Solver:
         if params.dt > self.dt_max:
             raise ParameterError(
                 f"dt = {params.dt:g} s exceeds the stability bound {self.dt_max:.4g} s of this run "
-                f"(set by the {self.dt_limiter}; MODEL.md §9): choose dt <= {self.dt_max:.4g} s")
-        self.record_every = max(1, int(round(params.output_interval / params.dt)))
+                f"(set by the {self.dt_limiter}; MODEL.md §9): choose dt <= {self.dt_max:.4g} s, or dt = 0 (automatic)")
+        self.dt = params.dt if params.dt > 0 else automatic_dt(self.dt_max, params.output_interval, params.dt_cap)
+        self.record_every = max(1, int(round(params.output_interval / self.dt)))
         self.X = system.static_equilibrium(params, self.model, l0)
         self.V = np.zeros_like(self.X)
         self.A = np.zeros_like(self.X)
@@ -252,12 +267,13 @@ class Solver:
         inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0]) if inputs0 is None else np.asarray(inputs0, float)
         self._check_inputs(np.array([t0]), inp[None, :])
         phi_up, phi_low = np.empty(self.model.n_modes), np.empty(self.model.n_modes)
-        F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, self.shoes, self.A)
+        F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, system.fresh_z_cache(),
+                                       self.shoes, self.A)
         self.A_prev = self.A.copy()  # one-step start (psi = phi = 0 on the first step)
         self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_T] = t0
         self.carry[K_T0] = t0
-        self.carry[K_DTPREV] = params.dt
+        self.carry[K_DTPREV] = self.dt
         self.carry[K_FPREV:K_FPREV + 4] = self.shoes[:, S_FORCE]
         self.carry[K_PPREV:K_PPREV + 4] = self.shoes[:, S_P]
         self.carry[K_DMOLD:K_DMOLD + 4] = self.shoes[:, S_MODAL]
@@ -292,27 +308,28 @@ class Solver:
         ``on_chunk(t)`` is called after every chunk (for progress bars).
         """
         p = self.params
-        n_total = int(round((t_end - self.time) / p.dt))
+        dt = self.dt
+        n_total = int(round((t_end - self.time) / dt))
         chunk = max(self.record_every, (chunk_steps // self.record_every) * self.record_every)
         out = []
         done = 0
         while done < n_total:
             n = min(chunk, n_total - done)
-            t = self.carry[K_T0] + p.dt * (self.carry[K_STEPS] + np.arange(n + 1))
+            t = self.carry[K_T0] + dt * (self.carry[K_STEPS] + np.arange(n + 1))
             inputs = np.ascontiguousarray(input_fn(t), dtype=float)
             if inputs.shape != (n + 1, len(system.INPUTS)):
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
             self._check_inputs(t, inputs)
             records = np.empty((n // self.record_every + 1, N_COLS))
-            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, p.dt,
+            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
                                            inputs, self.record_every, self.model, p.zhai_psi, p.zhai_phi,
-                                           p.zhai_split_min, records)
+                                           p.zhai_split_min, p.zhai_ratio_power, records)
             self.shoes[...] = shoes
             out.append(records[:n_rec])
             if status != STATUS_OK:
                 what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
                 raise DivergenceError(
-                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {p.dt:g} s "
+                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {dt:g} s "
                     f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
                     "the inputs")
             done += n

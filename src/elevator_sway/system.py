@@ -34,8 +34,8 @@ INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a",
 SHOES = ("UL", "UR", "LL", "LR")
 # columns of the per-shoe work array filled by accelerations()
 SHOE_FIELDS = ("delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
-               "residual_flexibility")
-S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R = range(8)
+               "residual_flexibility", "residual_cross_flexibility")
+S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R, S_RC = range(9)
 
 
 class Model(NamedTuple):
@@ -60,11 +60,13 @@ class Model(NamedTuple):
     c_sr: float
     hitch_moment: bool
     node_z: np.ndarray        # rail mesh heights [m]
+    elem_lookup: np.ndarray   # element of each bucket of a uniform grid over the rail (rail.element_lookup)
+    lookup_step: float        # bucket width [m]
     phi: np.ndarray           # (n_dof_rail, n_modes) mass-normalised modes
     omega2: np.ndarray        # omega_n^2 [rad2/s2]
     damping: np.ndarray       # 2 zeta omega_n [rad/s]
     bracket_forcing: np.ndarray  # b_n: modal force per metre of roof sway
-    residual_blocks: np.ndarray  # (n_elem, 4, 4), zeros if residual flexibility is off
+    residual: np.ndarray      # (n_dof_rail, n_dof_rail) residual flexibility, zeros if off
     residual_bracket: np.ndarray  # (n_dof_rail,), zeros if off
 
 
@@ -90,51 +92,85 @@ def build_model(params: Parameters) -> Model:
     """Assemble the kernel's :class:`Model` from ``params`` (rail modes are cached)."""
     rm = rail.rail_model(params)
     if params.rail_residual_flexibility:
-        blocks, bracket = rm.residual_blocks, rm.residual_bracket
+        residual, bracket = rm.residual, rm.residual_bracket
     else:
-        blocks, bracket = np.zeros_like(rm.residual_blocks), np.zeros_like(rm.residual_bracket)
+        residual, bracket = np.zeros_like(rm.residual), np.zeros_like(rm.residual_bracket)
+    lookup, step = rail.element_lookup(rm.node_z)
     return Model(
         n_seg=params.n_rope_segments, n_modes=rm.n_modes, rho=params.rho, m_car=params.m_car, J_car=params.J_car,
         g=params.g, c_rope=params.c_rope, h_T=params.h_T, h_B=params.h_B, H=params.H,
         sheave_psi=float(mode_shape(params.H, params.H)), f0=params.f0, k_e=params.k_e, k_cr=params.k_cr,
         delta0=params.delta0, d0=params.d0, c_sr=params.c_sr, hitch_moment=bool(params.rope_hitch_moment),
-        node_z=rm.node_z, phi=rm.phi, omega2=rm.omega**2, damping=2 * params.zeta_rail * rm.omega,
-        bracket_forcing=rm.bracket_forcing, residual_blocks=blocks, residual_bracket=bracket)
+        node_z=rm.node_z, elem_lookup=lookup, lookup_step=step, phi=rm.phi, omega2=rm.omega**2,
+        damping=2 * params.zeta_rail * rm.omega,
+        bracket_forcing=rm.bracket_forcing, residual=residual, residual_bracket=bracket)
+
+
+Z_UNSET = -1.0e30
+"""Height that no shoe ever has: marks the mode-shape cache empty (not NaN: the kernel is built with fastmath)."""
+
+
+def fresh_z_cache() -> np.ndarray:
+    """An empty mode-shape cache for :func:`accelerations`."""
+    return np.full(2, Z_UNSET)
 
 
 @njit(cache=True, inline='always')
-def _rail_point(node_z, phi, residual_blocks, residual_bracket, z, phi_out):
-    """Mode shapes at z into phi_out; returns (residual flexibility R(z,z) [m/N], residual bracket shape r(z) [m/m]).
+def _rail_point(node_z, lookup, step, phi, residual_bracket, z, phi_out, z_cache, k):
+    """Mode shapes at z into phi_out; returns (element e, Hermite weights n1..n4, residual bracket shape r(z) [m/m]).
 
+    z_cache[k] holds the height phi_out was last evaluated at: a parked car skips the evaluation.
     Takes arrays, not the Model, so that the hot loop passes no reference-counted tuple around.
     """
-    e, n1, n2, n3, n4 = rail.hermite_weights(node_z, z)
-    rail.modal_values(phi, e, n1, n2, n3, n4, phi_out)
-    B = residual_blocks
-    R = (n1 * (B[e, 0, 0] * n1 + B[e, 0, 1] * n2 + B[e, 0, 2] * n3 + B[e, 0, 3] * n4)
-         + n2 * (B[e, 1, 0] * n1 + B[e, 1, 1] * n2 + B[e, 1, 2] * n3 + B[e, 1, 3] * n4)
-         + n3 * (B[e, 2, 0] * n1 + B[e, 2, 1] * n2 + B[e, 2, 2] * n3 + B[e, 2, 3] * n4)
-         + n4 * (B[e, 3, 0] * n1 + B[e, 3, 1] * n2 + B[e, 3, 2] * n3 + B[e, 3, 3] * n4))
+    e, n1, n2, n3, n4 = rail.hermite_weights_lookup(node_z, lookup, step, z)
+    if z != z_cache[k]:
+        rail.modal_values(phi, e, n1, n2, n3, n4, phi_out)
+        z_cache[k] = z
     rb = residual_bracket
     r = n1 * rb[2 * e] + n2 * rb[2 * e + 1] + n3 * rb[2 * e + 2] + n4 * rb[2 * e + 3]
-    return R, r
+    return e, n1, n2, n3, n4, r
+
+
+@njit(cache=True, inline='always')
+def _residual_between(R, ea, a1, a2, a3, a4, eb, b1, b2, b3, b4):
+    """Residual flexibility between two rail points given by their elements and Hermite weights [m/N]."""
+    ia, ib = 2 * ea, 2 * eb
+
+    def row(i):  # (R b)_i over the four DOFs of element eb
+        return R[ia + i, ib] * b1 + R[ia + i, ib + 1] * b2 + R[ia + i, ib + 2] * b3 + R[ia + i, ib + 3] * b4
+
+    return a1 * row(0) + a2 * row(1) + a3 * row(2) + a4 * row(3)
 
 
 def rail_point(model: Model, z: float, phi_out: np.ndarray) -> tuple[float, float]:
-    """Python-side wrapper of :func:`_rail_point` for a :class:`Model`."""
-    return _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z, phi_out)
+    """Mode shapes at z into ``phi_out``; returns (R(z, z) [m/N], r(z) [m/m]) for a :class:`Model` (Python side)."""
+    e, n1, n2, n3, n4, r = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
+                                       model.residual_bracket, z, phi_out, fresh_z_cache(), 0)
+    return _residual_between(model.residual, e, n1, n2, n3, n4, e, n1, n2, n3, n4), r
+
+
+def residual_pair(model: Model, z1: float, z2: float) -> np.ndarray:
+    """The 2x2 residual flexibility matrix between rail heights z1 and z2 [m/N]."""
+    scratch, unset = np.empty(model.n_modes), fresh_z_cache()
+    args = (model.node_z, model.elem_lookup, model.lookup_step, model.phi, model.residual_bracket)
+    p = _rail_point(*args, z1, scratch, unset, 0)[:5]
+    q = _rail_point(*args, z2, scratch, fresh_z_cache(), 0)[:5]
+    R = model.residual
+    r12 = _residual_between(R, *p, *q)
+    return np.array([[_residual_between(R, *p, *p), r12], [r12, _residual_between(R, *q, *q)]])
 
 
 @njit(cache=True, fastmath=True, inline='always')
-def _rail_displacements(phi_up, phi_low, X, V, i_l, i_r, nm):
+def _rail_displacements(phi_up, phi_low, XL, XR, VL, VR):
     """Kept-mode rail displacements and rates at the shoes: sum_n phi_n(z_k) eta_n (and eta_n').
 
+    XL, XR, VL, VR are the left and right rails' modal coordinates and rates.
     Returns (wL_up, wR_up, wL_low, wR_low, wLd_up, wRd_up, wLd_low, wRd_low) [m, m/s].
     """
     s0 = s1 = s2 = s3 = s4 = s5 = s6 = s7 = 0.0
-    for n in range(nm):
+    for n in range(XL.size):
         pu, pl = phi_up[n], phi_low[n]
-        xl, xr, vl, vr = X[i_l + n], X[i_r + n], V[i_l + n], V[i_r + n]
+        xl, xr, vl, vr = XL[n], XR[n], VL[n], VR[n]
         s0 += pu * xl
         s1 += pu * xr
         s2 += pl * xl
@@ -147,26 +183,39 @@ def _rail_displacements(phi_up, phi_low, X, V, i_l, i_r, nm):
 
 
 @njit(cache=True, inline='always')
-def _shoe(delta_m, delta_m_rate, R, f0, k_e, k_cr, delta0, d0, c_sr, shoes, k):
-    """Total force of shoe k from its modal approach (MODEL.md §4 with residual flexibility); fills shoes[k]."""
-    delta, F = shoe.solve_approach(delta_m, R, f0, k_e, k_cr, delta0, d0)
-    lift, plate = shoe.breakpoints_modal(R, f0, k_e, delta0, d0)
-    damper = c_sr * delta_m_rate if delta > -delta0 else 0.0
-    shoes[k, S_DELTA] = delta
-    shoes[k, S_FORCE] = F
-    shoes[k, S_TOTAL] = F + damper
-    shoes[k, S_MODAL] = delta_m
-    shoes[k, S_LIFT] = lift
-    shoes[k, S_PLATE] = plate
-    shoes[k, S_P] = shoe.plate_force(delta, k_cr, d0)
-    shoes[k, S_R] = R
-    return F + damper
+def _rail_shoes(dm_up, dm_low, rate_up, rate_low, R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0, c_sr, shoes, k_up,
+                k_low):
+    """Forces of the upper and lower shoe on one rail (MODEL.md §4 with the rail's residual flexibility).
+
+    Fills shoes[k_up] and shoes[k_low]; returns their total forces (law + dashpot) [N].
+    """
+    d_up, F_up, d_low, F_low = shoe.solve_pair(dm_up, dm_low, R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0)
+    lift_up, plate_up = shoe.breakpoints_modal(R_uu, f0, k_e, delta0, d0)
+    lift_low, plate_low = shoe.breakpoints_modal(R_ll, f0, k_e, delta0, d0)
+    # thresholds in the modal approach, with the other shoe's force held at its present value
+    shoes[k_up, S_LIFT] = lift_up + R_ul * F_low
+    shoes[k_up, S_PLATE] = plate_up + R_ul * F_low
+    shoes[k_low, S_LIFT] = lift_low + R_ul * F_up
+    shoes[k_low, S_PLATE] = plate_low + R_ul * F_up
+    total_up = F_up + (c_sr * rate_up if d_up > -delta0 else 0.0)
+    total_low = F_low + (c_sr * rate_low if d_low > -delta0 else 0.0)
+    shoes[k_up, S_DELTA], shoes[k_low, S_DELTA] = d_up, d_low
+    shoes[k_up, S_FORCE], shoes[k_low, S_FORCE] = F_up, F_low
+    shoes[k_up, S_TOTAL], shoes[k_low, S_TOTAL] = total_up, total_low
+    shoes[k_up, S_MODAL], shoes[k_low, S_MODAL] = dm_up, dm_low
+    shoes[k_up, S_P] = shoe.plate_force(d_up, k_cr, d0)
+    shoes[k_low, S_P] = shoe.plate_force(d_low, k_cr, d0)
+    shoes[k_up, S_R], shoes[k_low, S_R] = R_uu, R_ll
+    shoes[k_up, S_RC], shoes[k_low, S_RC] = R_ul, R_ul
+    return total_up, total_low
 
 
 @njit(cache=True, fastmath=True)
-def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
+def accelerations(X, V, inp, model, phi_up, phi_low, z_cache, shoes, A):
     """Fill A = X'' of the coupled system at state (X, V) and inputs ``inp``; per-shoe data into ``shoes``.
 
+    ``phi_up``, ``phi_low`` (n_modes) and ``z_cache`` (2, from :func:`fresh_z_cache`) are
+    scratch that holds the rail mode shapes at the shoes between calls.
     Returns the rope's lateral pull on the car [N].
     """
     N = model.n_seg
@@ -186,11 +235,16 @@ def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
     z_low = z_up - model.h_T - model.h_B
 
     # rails at the shoes: kept modes + static residual of the dropped ones (MODEL.md §6, rail.py)
-    R_up, r_up = _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z_up, phi_up)
-    R_low, r_low = _rail_point(model.node_z, model.phi, model.residual_blocks, model.residual_bracket, z_low,
-                               phi_low)
+    eu, u1, u2, u3, u4, r_up = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
+                                           model.residual_bracket, z_up, phi_up, z_cache, 0)
+    el, l1, l2, l3, l4, r_low = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
+                                            model.residual_bracket, z_low, phi_low, z_cache, 1)
+    R_uu = _residual_between(model.residual, eu, u1, u2, u3, u4, eu, u1, u2, u3, u4)
+    R_ul = _residual_between(model.residual, eu, u1, u2, u3, u4, el, l1, l2, l3, l4)
+    R_ll = _residual_between(model.residual, el, l1, l2, l3, l4, el, l1, l2, l3, l4)
+    XL, XR, VL, VR = X[i_l:i_r], X[i_r:i_r + nm], V[i_l:i_r], V[i_r:i_r + nm]
     wL_up, wR_up, wL_low, wR_low, wLd_up, wRd_up, wLd_low, wRd_low = _rail_displacements(
-        phi_up, phi_low, X, V, i_l, i_r, nm)
+        phi_up, phi_low, XL, XR, VL, VR)
     wL_up += r_up * Y
     wR_up += r_up * Y
     wL_low += r_low * Y
@@ -198,10 +252,10 @@ def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
 
     # shoes: Delta_L = w_L - y, Delta_R = y - w_R (MODEL.md §4); total force = law + dashpot
     f0, k_e, k_cr, delta0, d0, c_sr = model.f0, model.k_e, model.k_cr, model.delta0, model.d0, model.c_sr
-    F_L1 = _shoe(wL_up - y_up, wLd_up + r_up * Yd - yd_up, R_up, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 0)
-    F_R1 = _shoe(y_up - wR_up, yd_up - wRd_up - r_up * Yd, R_up, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 1)
-    F_L2 = _shoe(wL_low - y_low, wLd_low + r_low * Yd - yd_low, R_low, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 2)
-    F_R2 = _shoe(y_low - wR_low, yd_low - wRd_low - r_low * Yd, R_low, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 3)
+    F_L1, F_L2 = _rail_shoes(wL_up - y_up, wL_low - y_low, wLd_up + r_up * Yd - yd_up, wLd_low + r_low * Yd - yd_low,
+                             R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 0, 2)
+    F_R1, F_R2 = _rail_shoes(y_up - wR_up, y_low - wR_low, yd_up - wRd_up - r_up * Yd, yd_low - wRd_low - r_low * Yd,
+                             R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0, c_sr, shoes, 1, 3)
 
     # rope (MODEL.md §3), hitch at the upper shoe level
     q_last = X[N - 2]
@@ -215,12 +269,13 @@ def accelerations(X, V, inp, model, phi_up, phi_low, shoes, A):
                                             model.m_car, model.J_car, model.h_T, model.h_B, model.hitch_moment)
 
     # rail modes: brackets move psi(z_j) Y; a left shoe loads its rail by -F_L, a right shoe by +F_R (MODEL.md §6)
+    # (views of the rail blocks: plain 0-based loops that the compiler vectorises)
+    AL, AR = A[i_l:i_r], A[i_r:i_r + nm]
+    b, c, k = model.bracket_forcing, model.damping, model.omega2
     for n in range(nm):
-        common = model.bracket_forcing[n] * Y
-        A[i_l + n] = (common - model.damping[n] * V[i_l + n] - model.omega2[n] * X[i_l + n]
-                      - F_L1 * phi_up[n] - F_L2 * phi_low[n])
-        A[i_r + n] = (common - model.damping[n] * V[i_r + n] - model.omega2[n] * X[i_r + n]
-                      + F_R1 * phi_up[n] + F_R2 * phi_low[n])
+        common = b[n] * Y
+        AL[n] = common - c[n] * VL[n] - k[n] * XL[n] - F_L1 * phi_up[n] - F_L2 * phi_low[n]
+        AR[n] = common - c[n] * VR[n] - k[n] * XR[n] + F_R1 * phi_up[n] + F_R2 * phi_low[n]
     return F_rope
 
 
@@ -229,18 +284,17 @@ def static_equilibrium(params: Parameters, model: Model, l: float) -> np.ndarray
 
     Each rail carries its two shoes' preload and deflects outward a little;
     the car's preloads cancel (MODEL.md §9). Solves the 2x2 linear shoe problem
-    per rail with the same rail flexibility the kernel uses (kept modes, their
-    mutual coupling, plus the diagonal residual flexibility).
+    per rail with the same rail flexibility the kernel uses (kept modes plus
+    the 2x2 residual flexibility of the dropped ones).
     """
     lay = layout(model.n_seg, model.n_modes)
     X = np.zeros(lay.size)
     z_up = params.H - l
     z_low = z_up - params.h_T - params.h_B
     ph = np.empty((2, model.n_modes))
-    R = np.empty(2)
     for k, z in enumerate((z_up, z_low)):
-        R[k], _ = rail_point(model, z, ph[k])
-    G = (ph / model.omega2) @ ph.T + np.diag(R)  # rail flexibility between the two shoe points
+        rail_point(model, z, ph[k])
+    G = (ph / model.omega2) @ ph.T + residual_pair(model, z_up, z_low)  # rail flexibility between the shoes
     # left rail: Delta = w = -G F, F = f0 + k_e Delta (rollers in their linear range)
     k_e = model.k_e
     delta = np.linalg.solve(np.eye(2) + k_e * G, -G @ np.full(2, model.f0))
@@ -277,8 +331,10 @@ def energy(X, V, inp, model: Model) -> dict[str, float]:
     A = np.empty(lay.size)
     phi_up, phi_low = np.empty(nm), np.empty(nm)
     shoes = np.empty((4, len(SHOE_FIELDS)))
-    accelerations(X, V, np.asarray(inp, dtype=float), model, phi_up, phi_low, shoes, A)
+    accelerations(X, V, np.asarray(inp, dtype=float), model, phi_up, phi_low, fresh_z_cache(), shoes, A)
     e_shoe = sum(shoe.shoe_potential(s[S_DELTA], s[S_FORCE], s[S_R], model.k_e, model.k_cr, model.delta0, model.d0)
                  for s in shoes)
+    # cross term 1/2 F^T R F of the two shoes on each rail: pairs (UL, LL) and (UR, LR)
+    e_shoe += sum(shoes[a, S_RC] * shoes[a, S_FORCE] * shoes[b, S_FORCE] for a, b in ((0, 2), (1, 3)))
     return {"rope": float(e_rope), "car": float(e_car), "rail": float(e_rail), "shoe": float(e_shoe),
             "total": float(e_rope + e_car + e_rail + e_shoe)}

@@ -11,8 +11,20 @@ of length dt_{n-1} (r = dt_n / dt_{n-1}) is
 second order for psi = phi = 1/2). Starting with X''_{-1} = X''_0 gives the
 one-step start (psi = phi = 0). A step that carries a piecewise-linear force
 across a breakpoint is split at the linearly interpolated crossing
-(:func:`crossing_fraction`), and the two parts are taken with this same
-variable-step form, never with a restart.
+(:func:`crossing_fraction`), and the two parts are taken with a variable-step
+form, never with a restart.
+
+Which weight multiplies psi and phi after a change of step is a choice:
+MODEL.md §9 writes r; this project uses 1/r by default (``ratio_power`` = -1,
+``Parameters.zhai_ratio_power``). For psi = phi = 1/2 the uniform scheme is
+Stormer-Verlet in the positions (X_{n+1} - 2 X_n + X_{n-1} = X''_n dt^2), and
+the 1/r weights are the variable-step form that keeps that structure; the r
+weights do not, and extrapolate the acceleration difference of a short
+sub-step over the long one that follows it. Measured (tests/test_zhai.py,
+tests/test_system.py): with 1/r, splitting at the contact breakpoints cuts the
+impulse error of an impact oscillator several-fold and an undamped coupled run
+with ~800 splits drifts 1.5 % in energy; with r, splitting makes the impact
+worse and the same coupled run drifts 8.6 %. Both reduce to Zhai at r = 1.
 
 :func:`predict` is the compiled primitive the coupled solver uses;
 :func:`integrate` is a plain-Python driver for any ``accel(t, x, v)``, used to
@@ -20,17 +32,28 @@ test the scheme itself.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 from numba import njit
 
-__all__ = ["predict", "crossing_fraction", "stability_limit", "integrate", "amplification"]
+__all__ = ["predict", "step_weight", "crossing_fraction", "stability_limit", "split_stability_limit", "integrate",
+           "amplification", "split_pattern_growth"]
+
+
+@njit(cache=True, inline='always')
+def step_weight(dt, dt_prev, ratio_power):
+    """The weight w that multiplies psi and phi in :func:`predict`: (dt / dt_prev) ** ratio_power (+1 or -1)."""
+    return dt / dt_prev if ratio_power > 0 else dt_prev / dt
 
 
 @njit(cache=True, fastmath=True)
 def predict(X, V, A, A_prev, dt, r, psi, phi, X_out, V_out):
-    """Displacements and velocities one step of length ``dt`` ahead (r = dt / previous dt)."""
+    """Displacements and velocities one step of length ``dt`` ahead.
+
+    ``r`` is the step weight of :func:`step_weight` (the step ratio in MODEL.md's form).
+    """
     cx_now = (0.5 + psi * r) * dt * dt
     cx_old = psi * r * dt * dt
     cv_now = (1.0 + phi * r) * dt
@@ -81,12 +104,76 @@ def stability_limit(omega_max: float, zeta: float = 0.0, psi: float = 0.5, phi: 
     return lo / omega_max if omega_max > 0 else math.inf
 
 
+def _step_matrix(omega_dt: float, h: float, h_prev: float, psi: float, phi: float, ratio_power: float) -> np.ndarray:
+    """One (variable) step on x'' = -w^2 x in units of the nominal step: (x, v, a_prev) -> (x', v', a)."""
+    w2 = omega_dt**2
+    r = (h / h_prev) ** ratio_power
+    M = np.zeros((3, 3))
+    for j, (x, v, ap) in enumerate(np.eye(3)):
+        a = -w2 * x
+        M[:, j] = (x + v * h + (0.5 + psi * r) * a * h * h - psi * r * ap * h * h,
+                   v + (1 + phi * r) * a * h - phi * r * ap * h, a)
+    return M
+
+
+def split_pattern_growth(omega_dt: float, alpha: float, full_steps: int, psi: float = 0.5, phi: float = 0.5,
+                         ratio_power: float = -1.0) -> float:
+    """Growth per step of a mode when every (full_steps + 1)-th step is split at fraction ``alpha``.
+
+    Spectral radius of the repeating pattern's map, per step; 1 means neutral,
+    above 1 the mode grows. This is the worst case that a run with many
+    breakpoint splits can meet.
+    """
+    P = np.eye(3)
+    h_prev = 1.0
+    for h in [alpha, 1.0 - alpha] + [1.0] * full_steps:
+        P = _step_matrix(omega_dt, h, h_prev, psi, phi, ratio_power) @ P
+        h_prev = h
+    return float(np.max(np.abs(np.linalg.eigvals(P)))) ** (1.0 / (full_steps + 2))
+
+
+SPLIT_GROWTH_TOLERANCE = 1e-2
+"""Growth per step that a worst-case periodic split pattern may give a mode within the split-safe limit."""
+
+
+@functools.lru_cache(maxsize=32)
+def _split_limit(psi: float, phi: float, ratio_power: float) -> float:
+    alphas = np.linspace(0.05, 0.95, 19)
+    patterns = (0, 1, 2, 3, 5)
+    uniform = stability_limit(1.0, 0.0, psi, phi)
+    wdt = 0.0
+    while wdt < uniform:
+        nxt = wdt + 0.01
+        worst = max(split_pattern_growth(nxt, a, k, psi, phi, ratio_power) for a in alphas for k in patterns)
+        if worst > 1.0 + SPLIT_GROWTH_TOLERANCE:
+            break
+        wdt = nxt
+    return wdt
+
+
+def split_stability_limit(omega_max: float, psi: float = 0.5, phi: float = 0.5, ratio_power: float = -1.0) -> float:
+    """Largest dt [s] for which no split pattern grows a mode of ``omega_max`` [rad/s] by more than 1 % per step.
+
+    A run with many breakpoint splits changes the step length again and again;
+    a split that repeats with the right period pumps a mode (a parametric
+    resonance of the step sequence) even below the uniform limit 2/w. This
+    scans split fractions 0.05 ... 0.95 with a split every 2nd to 7th step and
+    returns the largest w dt below which the worst pattern grows a mode by at
+    most :data:`SPLIT_GROWTH_TOLERANCE` per step (undamped). For psi = phi = 1/2
+    with the 1/r weights this is w dt = 0.99, about half the uniform limit;
+    with MODEL.md's r weights it is 0.37 (every pattern grows a little at any w dt).
+    """
+    kappa = _split_limit(float(psi), float(phi), float(ratio_power))
+    return kappa / omega_max if omega_max > 0 else math.inf
+
+
 def integrate(accel, x0, v0, t_end: float, dt: float, psi: float = 0.5, phi: float = 0.5,
-              breakpoints=None, split_min: float = 0.05):
+              breakpoints=None, split_min: float = 0.05, ratio_power: float = -1.0):
     """Integrate x'' = accel(t, x, v) from rest state (x0, v0) at t = 0 to ``t_end`` with steps ``dt``.
 
     ``breakpoints`` is an optional function g(x) -> array whose sign changes
     mark force-law breakpoints (threshold 0); a step across one is split.
+    ``ratio_power`` selects the variable-step weights (-1: 1/r, the default; +1: r, MODEL.md §9).
     Returns (t, x, v) arrays sampled at every full step (SI units of the caller).
     """
     x = np.array(x0, dtype=float, ndmin=1)
@@ -102,13 +189,13 @@ def integrate(accel, x0, v0, t_end: float, dt: float, psi: float = 0.5, phi: flo
         remaining = dt
         while remaining > 0:
             h = remaining
-            predict(x, v, a, a_prev, h, h / dt_prev, psi, phi, xn, vn)
+            predict(x, v, a, a_prev, h, step_weight(h, dt_prev, ratio_power), psi, phi, xn, vn)
             if breakpoints is not None:
                 g0, g1 = np.atleast_1d(breakpoints(x)), np.atleast_1d(breakpoints(xn))
                 alpha = min([crossing_fraction(p, q, 0.0) for p, q in zip(g0, g1)] + [1.0])
                 if split_min * dt < alpha * h < h - split_min * dt:
                     h = alpha * h
-                    predict(x, v, a, a_prev, h, h / dt_prev, psi, phi, xn, vn)
+                    predict(x, v, a, a_prev, h, step_weight(h, dt_prev, ratio_power), psi, phi, xn, vn)
             an = np.asarray(accel(t + h, xn, vn), dtype=float)
             a_prev, a = a, an
             x, v = xn.copy(), vn.copy()

@@ -1,0 +1,84 @@
+"""Convergence of the default numerical settings (dt, N, rail modes) and of the impact measures (MODEL.md §9)."""
+import numpy as np
+import pytest
+
+import elevator_sway as es
+from elevator_sway import measures
+
+REFINEMENTS = {
+    "dt/2": None,  # half the automatic step of the base run
+    "2N": {"n_rope_segments": 2 * es.Parameters().n_rope_segments},
+    "2 modes": {"n_rail_modes": 2 * es.Parameters().n_rail_modes},
+}
+
+
+def _summary(res):
+    return {"rope": float(np.abs(res["rope.y_mid"]).max()),
+            **{s: measures.steady_force_amplitude(res, s) for s in measures.SHOES}}
+
+
+@pytest.fixture(scope="module", params=["stationary-bottom", "up-5"])
+def runs(request):
+    base = es.simulate(request.param)
+    refined = {}
+    for name, change in REFINEMENTS.items():
+        change = change if change is not None else {"dt": base.dt / 2}
+        refined[name] = es.simulate(request.param, es.Parameters(**change))
+        if name == "dt/2":
+            assert refined[name].dt == base.dt / 2
+    return request.param, base, refined
+
+
+def test_peak_rope_midpoint_converged(runs):
+    """Halving dt, doubling N, doubling the mode count: peak rope-midpoint amplitude changes < 1 %."""
+    name, base, refined = runs
+    ref = _summary(base)["rope"]
+    for label, res in refined.items():
+        change = abs(_summary(res)["rope"] / ref - 1)
+        assert change < 0.01, f"{name}, {label}: peak rope midpoint changes by {100 * change:.2f} %"
+
+
+def test_steady_contact_force_amplitude_converged(runs):
+    """Same refinements: steady contact-force amplitude (sqrt 2 x RMS in the steady window) changes < 2 % per shoe."""
+    name, base, refined = runs
+    ref = _summary(base)
+    for label, res in refined.items():
+        new = _summary(res)
+        for s in measures.SHOES:
+            change = abs(new[s] / ref[s] - 1)
+            assert change < 0.02, f"{name}, {label}, shoe {s}: steady force amplitude changes {100 * change:.2f} %"
+
+
+def test_impact_measures_converge_with_dt():
+    """Plate impulse and low-passed plate force converge as dt shrinks (dt, dt/2, dt/4) at the bottom landing."""
+    dt0 = es.simulate("stationary-bottom", duration=0.1).dt  # the automatic step
+    runs = [es.simulate("stationary-bottom", es.Parameters(dt=dt)) for dt in (dt0, dt0 / 2, dt0 / 4)]
+    imp = [measures.impact_measures(r) for r in runs]
+    for key in ("plate.impulse_total_UL", "plate.impulse_total_UR", "plate.P_lp_UL", "plate.P_lp_UR"):
+        values = np.array([m[key] for m in imp])
+        assert values[-1] > 0
+        assert abs(values[0] / values[-1] - 1) < 0.02, (key, values)
+        assert abs(values[1] / values[-1] - 1) < 0.01, (key, values)
+
+
+def test_total_plate_impulse_and_contact_amplitude_are_robust_where_raw_peaks_are_not():
+    """A kicked car hitting its plates: the impulse converges with dt while the raw force peak scatters more."""
+    from elevator_sway.solver import COLUMNS, Solver
+
+    def kicked(dt):
+        p = es.Parameters(dt=dt, A_roof=0.0, n_rope_segments=50)
+        l0 = p.rope_length_at_landing(55)
+        s = Solver(p, l0, (l0, l0))
+        s.V[s.layout.car_y] = 0.05
+        inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0])
+        return s.run(1.0, lambda t: np.tile(inp, (t.size, 1)))
+
+    col = {n: i for i, n in enumerate(COLUMNS)}
+    results = [kicked(dt) for dt in (4e-4, 2e-4, 1e-4, 2.5e-5)]
+    ref = results[-1]
+    j = [col[f"plate.J_{s}"] for s in measures.SHOES]
+    p = [col[f"plate.P_{s}"] for s in measures.SHOES]
+    impulse_err = [abs(r[-1, j].sum() / ref[-1, j].sum() - 1) for r in results[:-1]]
+    peak_err = [abs(r[:, p].max() / ref[:, p].max() - 1) for r in results[:-1]]
+    assert impulse_err[-1] < impulse_err[0] and impulse_err[-1] < 0.01
+    assert max(impulse_err) < max(peak_err)  # the sampled raw peak is the least reliable measure
