@@ -1,0 +1,177 @@
+"""The paper's findings (MODEL.md §10), one test each: asserted where this model reproduces them, pinned where not.
+
+No parameter is tuned: every run uses the Table 1 defaults. Where a finding
+does not follow, the test pins what the model does and the README explains
+why with numbers (section "What the model says about the paper's findings").
+Contact-force comparisons use converging measures (steady amplitude =
+sqrt(2) x RMS of the interval-mean force, the 20 Hz low-passed force, plate
+impulse), never raw impact peaks.
+"""
+import numpy as np
+import pytest
+
+import elevator_sway as es
+from elevator_sway import measures, rope
+
+P = es.Parameters()
+LANDINGS = {"bottom": 1, "middle": 28, "top": 55}
+
+
+@pytest.fixture(scope="module")
+def parked():
+    return {name: es.simulate(f"stationary-{name}") for name in LANDINGS}
+
+
+@pytest.fixture(scope="module")
+def table2():
+    return {(case, d): es.simulate(f"table2-{case}-{d}") for case in range(1, 11) for d in ("up", "down")}
+
+
+def _stages(result):
+    """(acceleration, cruise, deceleration) windows of a run [s]."""
+    pr = result.scenario.drive
+    tj, ta, tv = pr.times.t_j, pr.times.t_a, pr.times.t_v
+    acc = (pr.t_start, pr.t_start + 2 * tj + ta)
+    cruise = (acc[1], acc[1] + tv)
+    return acc, cruise, (cruise[1], cruise[1] + 2 * tj + ta)
+
+
+def _moving_peak_force(result):
+    """Largest 20 Hz low-passed shoe force of the four shoes while the car moves [N]."""
+    pr = result.scenario.drive
+    peaks = []
+    for s in measures.SHOES:
+        t, f = measures.low_passed(result, f"shoe.J_{s}")
+        peaks.append(f[(t >= pr.t_start) & (t <= pr.t_end)].max())
+    return max(peaks)
+
+
+def _moving_min_gap(result):
+    pr = result.scenario.drive
+    m = (result.time >= pr.t_start) & (result.time <= pr.t_end)
+    return min(result[f"plate.gap_{s}"][m].min() for s in measures.SHOES)
+
+
+def test_rope_resonates_at_the_bottom_landing(parked):
+    """At rest: the rope fundamental at the bottom is near the building's 0.25 Hz; rope amplitude bottom > middle > top."""
+    f1 = {k: rope.string_frequencies(P.rope_length_at_landing(n), P.m_car, P.rho, P.g, 1)[0] for k, n in LANDINGS.items()}
+    assert abs(f1["bottom"] * P.T1 - 1) < 0.1  # 0.269 Hz against 0.25 Hz
+    assert f1["middle"] * P.T1 > 2 and f1["top"] * P.T1 > 30
+    amp = {k: np.abs(r["rope.y_mid"]).max() for k, r in parked.items()}
+    assert amp["bottom"] > amp["middle"] > amp["top"]
+    assert amp["bottom"] > 4 * amp["middle"]  # 0.78 m against 0.13 m and 0.11 m
+
+
+def test_steady_contact_force_follows_rope_except_in_the_upper_shaft(parked):
+    """Paper: steady contact force largest at the bottom, following the rope. Model: bottom > middle, but top > bottom.
+
+    Pinned (MODEL.md §10 (1)): to follow a 0.1 m, 4 s sway at the top landing
+    the car must move m_c w^2 A psi / (4 k_e) = 4.8 mm against its rails,
+    beyond the 3.3 mm roller lift-off, so the top landing lifts off and hits
+    its retainer plates every cycle and its steady force exceeds the bottom's.
+    """
+    w = 2 * np.pi / P.T1
+    relative = P.m_car * w**2 * P.A_roof * float(es.mode_shape(P.H - 5.4, P.H)) / (4 * P.k_e)
+    assert relative > P.delta0  # 4.8 mm > 3.3 mm
+    force = {k: measures.steady_force_amplitude(r, "UL") for k, r in parked.items()}
+    rope_amp = {k: measures.steady_amplitude(r.time, r["rope.y_mid"], 60.0) for k, r in parked.items()}
+    assert force["bottom"] > 1.5 * force["middle"] and rope_amp["bottom"] > 4 * rope_amp["middle"]  # follows the rope
+    assert force["top"] > force["bottom"]  # not the paper's ordering: lift-off in the upper shaft
+    assert parked["top"]["shoe.F_UL"].min() == 0.0 and parked["top"]["plate.P_UL"].max() > 0.0
+    assert parked["middle"]["shoe.F_UL"][parked["middle"].time > 60].min() > 0.0  # middle: rollers stay on
+
+
+def test_early_contact_forces_are_high_because_the_car_lags_the_rails(parked):
+    """The sway starts with a velocity jump the car cannot follow: early forces exceed the steady ones (middle, top).
+
+    At the bottom the resonant rope keeps building up (beating), so there the
+    late forces are as large as the early ones: pinned.
+    """
+    def early_late(r):
+        t, f = measures.low_passed(r, "shoe.J_UL")
+        dev = np.abs(f - P.f0)
+        return dev[t < 20].max(), dev[t > 60].max()
+
+    for name in ("middle", "top"):
+        early, late = early_late(parked[name])
+        assert early > 4 * late, (name, early, late)
+    early, late = early_late(parked["bottom"])
+    assert 0.7 < early / late < 1.3
+
+
+def test_contact_force_during_travel_is_set_by_position_more_than_by_stage(table2, parked):
+    """Paper: at 5 m/s the contact force is far larger at constant speed. Model: larger in cruise than in the
+    acceleration stage going up, but largest where the car is in the upper shaft (deceleration going up,
+    acceleration going down): pinned, same cause as the top landing."""
+    up, down = table2[(5, "up")], table2[(5, "down")]
+    amp_up = [measures.steady_force_amplitude(up, "UL", w) for w in _stages(up)]
+    amp_down = [measures.steady_force_amplitude(down, "UL", w) for w in _stages(down)]
+    assert amp_up[1] > 2 * amp_up[0]  # cruise > acceleration near the bottom (reproduced for the up run)
+    assert amp_up[2] > amp_up[1]  # but arrival in the upper shaft dominates
+    assert amp_down[0] > amp_down[1] > amp_down[2]  # down: departure from the upper shaft dominates
+    # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 445 N vs 143 N
+    assert amp_up[1] > 2 * measures.steady_force_amplitude(parked["bottom"], "UL")
+
+
+def _cruise_spectrum(result, shoe="UL"):
+    _, cruise, _ = _stages(result)
+    t, f = measures.interval_mean_force(result, f"shoe.J_{shoe}")
+    m = (t >= cruise[0]) & (t <= cruise[1])
+    x = f[m] - f[m].mean()
+    window = np.hanning(x.size)
+    return np.fft.rfftfreq(x.size, np.median(np.diff(t))), np.abs(np.fft.rfft(x * window)) * 2 / window.sum()
+
+
+def test_parametric_component_at_v_over_l_span_is_real_but_small(table2):
+    """MODEL.md §10 (2): the rail's varying stiffness drives the rollers at v / l_span (2 Hz at 5 m/s).
+
+    Without sway the cruise force is a clean 2.00 Hz line (the preload meeting
+    bracket and mid-span in turn), but only ~1.5 N; with the sway it grows
+    (the sway-driven force is modulated too) yet stays far below the
+    sway-driven peak near 2/T1 = 0.5 Hz. So the paper's '2 Hz contact force'
+    is present, and small while only the rollers touch.
+    """
+    f_param = 5.0 / P.l_span
+    freq, still = _cruise_spectrum(es.simulate("up-5", es.Parameters(A_roof=0.0)))
+    assert abs(freq[np.argmax(still)] - f_param) < 0.05  # the strongest line is v / l_span
+    line_still = still.max()
+    assert 0.2 < line_still < 5.0  # newtons: small against the 120 N preload
+    freq, swayed = _cruise_spectrum(table2[(5, "up")])
+    near = (freq > 0.9 * f_param) & (freq < 1.1 * f_param)
+    line_sway = swayed[near].max()
+    assert line_sway > 3 * line_still  # grows with the contact force
+    top = freq > 0.3
+    assert line_sway < 0.5 * swayed[top].max()
+    assert abs(freq[top][np.argmax(swayed[top])] - 2 / P.T1) < 0.15
+
+
+def test_peak_rope_amplitude_falls_with_speed_sharply_below_4_m_s_going_up(table2):
+    """Peak rope midpoint falls with v_max going up, about 2.5x faster per m/s below 4 m/s than above; overall down."""
+    up = np.array([np.abs(table2[(c, "up")]["rope.y_mid"]).max() for c in range(1, 11)])
+    down = np.array([np.abs(table2[(c, "down")]["rope.y_mid"]).max() for c in range(1, 11)])
+    assert np.all(np.diff(up) < 0.005)  # monotone within 5 mm
+    assert up[0] > 1.35 * up[-1]
+    slope_low = (up[0] - up[3]) / 3.0
+    slope_high = (up[3] - up[-1]) / 6.0
+    assert slope_low > 2.0 * slope_high
+    assert down[0] > down[-1] and np.polyfit(np.arange(1, 11), down, 1)[0] < 0  # down: falls overall, fluctuating
+
+
+def test_upward_travel_shakes_the_rope_more_than_downward(table2):
+    """For every Table 2 case the peak rope midpoint going up exceeds going down."""
+    for c in range(1, 11):
+        assert np.abs(table2[(c, "up")]["rope.y_mid"]).max() > np.abs(table2[(c, "down")]["rope.y_mid"]).max(), c
+
+
+def test_peak_contact_force_and_plate_displacement_versus_speed(table2):
+    """Paper: both grow with v_max. Model: going up they grow from 1 to 3 m/s and then level off; going down they are
+    set by the start in the upper shaft and barely depend on v_max: pinned (the position effect again)."""
+    f_up = np.array([_moving_peak_force(table2[(c, "up")]) for c in range(1, 11)])
+    f_down = np.array([_moving_peak_force(table2[(c, "down")]) for c in range(1, 11)])
+    gap_up = np.array([_moving_min_gap(table2[(c, "up")]) for c in range(1, 11)])
+    assert f_up[2] > 3 * f_up[0] and gap_up[2] < 3 * gap_up[0] < 0  # growth at low speed (gap more negative)
+    assert f_up[3:].min() > 0.6 * f_up[3:].max()  # then a plateau, no steady growth
+    assert f_down.max() < 1.15 * f_down.min()  # flat going down
+    # the converging plate impulse of the up runs follows the same rise and plateau
+    impulse_up = [sum(np.diff(table2[(c, "up")][f"plate.J_{s}"]).sum() for s in measures.SHOES) for c in range(1, 11)]
+    assert impulse_up[2] > 3 * impulse_up[0]
