@@ -389,3 +389,11 @@ def test_split_patterns_leave_modes_neutral_with_one_over_r_weights():
     assert split_stability_limit(1.0, ratio_power=1.0) < 0.5
     # at 1.8 (0.9 x the uniform limit) a split pattern pumps a mode by > 10 % per step even with 1/r
     assert max(split_pattern_growth(1.8, a, k) for a in alphas for k in (0, 1, 2, 3, 5)) > 1.1
+
+
+def test_tabulated_split_limits_match_the_scan():
+    """The w dt limits kept in zhai.SPLIT_LIMITS (to start fast) are what the pattern scan computes."""
+    from elevator_sway.zhai import SPLIT_LIMITS, _split_limit_scan
+
+    for (psi, phi, power), value in SPLIT_LIMITS.items():
+        assert _split_limit_scan(psi, phi, power) == pytest.approx(value, abs=1e-9)

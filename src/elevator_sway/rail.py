@@ -19,8 +19,12 @@ Degree-of-freedom order: node i (ascending z) has w at 2 i and dw/dz at 2 i + 1.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
+import os
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg
@@ -208,6 +212,43 @@ def mode_shape_at(node_z: np.ndarray, phi: np.ndarray, z) -> np.ndarray:
     return out
 
 
+def _cache_dir() -> Path | None:
+    """Folder for the on-disk cache of rail eigen-solutions ($ELEVATOR_SWAY_CACHE, else ~/.cache/elevator-sway)."""
+    root = os.environ.get("ELEVATOR_SWAY_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "elevator-sway")
+    return Path(root) if root else None
+
+
+def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.ndarray, np.ndarray]:
+    """All eigenvalues w^2 and the lowest ``n_modes`` mass-normalised vectors of (K, M), cached on disk by ``key``.
+
+    The generalised eigenproblem of the rail takes about a second; a process
+    that has solved it once leaves the result (plain arrays, no pickle) for
+    the next, so a CLI run or an FMU instantiation starts at once.
+    """
+    folder = _cache_dir()
+    path = folder / f"rail-{key}.npz" if folder is not None else None
+    if path is not None and path.exists():
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                w2, vecs = data["w2"], data["vecs"]
+            if w2.shape == (K.shape[0],) and vecs.shape == (K.shape[0], n_modes):
+                return w2, vecs
+        except (OSError, ValueError, KeyError):
+            pass  # a damaged cache file is recomputed and replaced
+    w2, vecs = scipy.linalg.eigh(K, M)
+    vecs = np.ascontiguousarray(vecs[:, :n_modes])
+    if path is not None:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            fd, tmp = tempfile.mkstemp(dir=folder, suffix=".npz.part")
+            with os.fdopen(fd, "wb") as fh:
+                np.savez(fh, w2=w2, vecs=vecs)
+            os.replace(tmp, path)
+        except OSError:
+            pass  # read-only home: no cache, same result
+    return w2, vecs
+
+
 @functools.lru_cache(maxsize=16)
 def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes) -> RailModel:
     node_z = rail_mesh(H, l_span, elements_per_span)
@@ -215,18 +256,21 @@ def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k
     zb = bracket_heights(H, l_span)
     bracket_nodes = np.array([int(np.argmin(np.abs(node_z - z))) for z in zb])
     K[2 * bracket_nodes, 2 * bracket_nodes] += k_b
-    w2, vecs = scipy.linalg.eigh(K, M)
-    w2 = np.clip(w2, 0.0, None)
     n_dof = K.shape[0]
     if not 1 <= n_modes <= n_dof:
         raise ValueError(f"n_rail_modes = {n_modes} must lie in [1, {n_dof}] for this rail mesh "
                          f"({n_dof} degrees of freedom)")
-    # sign convention: positive at the top of the rail's largest component (deterministic shapes)
-    for n in range(n_dof):
+    # the key is the problem itself: a change of mesh or matrices can never reuse a stale solution
+    key = hashlib.sha256(K.tobytes() + M.tobytes() + str(n_modes).encode()).hexdigest()[:24]
+    w2, vecs = _eigen(K, M, n_modes, key)
+    w2 = np.clip(w2, 0.0, None)
+    vecs = vecs.copy()
+    # sign convention: positive at the rail's largest w component (deterministic shapes)
+    for n in range(n_modes):
         i = int(np.argmax(np.abs(vecs[0::2, n])))
         if vecs[2 * i, n] < 0:
             vecs[:, n] *= -1
-    phi = np.ascontiguousarray(vecs[:, :n_modes])
+    phi = np.ascontiguousarray(vecs)
     omega = np.sqrt(w2[:n_modes])
     # bracket excitation: force k_b psi(z_j) per metre of roof sway at each bracket's w-DOF
     f_bracket = np.zeros(n_dof)

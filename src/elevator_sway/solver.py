@@ -188,6 +188,25 @@ InputFn = Callable[[np.ndarray], np.ndarray]
 """Maps an array of times [s] to an (n, 7) array of inputs in the order of :data:`system.INPUTS`."""
 
 
+@njit(cache=True)
+def _contact_omega(node_z, lookup, step, phi, residual, residual_bracket, heights, k_plate, inv_car):
+    """Upper estimate of the plate-contact circular frequency over shoe ``heights`` [rad/s].
+
+    The plate spring k_e + k_cr in series with the residual rail flexibility R,
+    acting on the kept rail modes (inverse modal mass sum phi_n^2) and the car.
+    """
+    ph = np.empty(phi.shape[1])
+    z_cache = np.full(1, system.Z_UNSET)
+    omega = 0.0
+    for z in heights:
+        z_cache[0] = system.Z_UNSET
+        e, n1, n2, n3, n4, _ = system._rail_point(node_z, lookup, step, phi, residual_bracket, z, ph, z_cache, 0)
+        R = system._residual_between(residual, e, n1, n2, n3, n4, e, n1, n2, n3, n4)
+        k = k_plate / (1.0 + R * k_plate)
+        omega = max(omega, math.sqrt(k * (np.sum(ph * ph) + inv_car)))
+    return omega
+
+
 def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max: float) -> tuple[float, str]:
     """Largest stable Zhai step [s] for rope lengths in [l_min, l_max], and what limits it.
 
@@ -204,15 +223,12 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     T_max = (model.m_car + model.rho * l_min) * (model.g + 1.5)
     omega_rope = math.sqrt(4.0 * T_max / (model.rho * seg * seg))
     omega_rail = math.sqrt(float(model.omega2.max()))
-    omega_contact = 0.0
-    ph = np.empty(model.n_modes)
     z_hi = params.H - l_min
     z_lo = params.H - l_max - params.h_T - params.h_B
-    for z in np.linspace(max(z_lo, 0.0), z_hi, 400):
-        R, _ = system.rail_point(model, z, ph)
-        k_plate = (model.k_e + model.k_cr) / (1.0 + R * (model.k_e + model.k_cr))
-        inv_mass = float(ph @ ph) + 1.0 / model.m_car + max(model.h_T, model.h_B) ** 2 / model.J_car
-        omega_contact = max(omega_contact, math.sqrt(k_plate * inv_mass))
+    heights = np.linspace(max(z_lo, 0.0), z_hi, 400)
+    inv_car = 1.0 / model.m_car + max(model.h_T, model.h_B) ** 2 / model.J_car
+    omega_contact = _contact_omega(model.node_z, model.elem_lookup, model.lookup_step, model.phi, model.residual,
+                                   model.residual_bracket, heights, model.k_e + model.k_cr, inv_car)
     candidates = {"rope segments": omega_rope, "highest rail mode": omega_rail,
                   "retainer-plate contact": omega_contact}
     limiter = max(candidates, key=candidates.get)

@@ -136,8 +136,17 @@ SPLIT_GROWTH_TOLERANCE = 1e-2
 """Growth per step that a worst-case periodic split pattern may give a mode within the split-safe limit."""
 
 
-@functools.lru_cache(maxsize=32)
+SPLIT_LIMITS = {(0.5, 0.5, -1.0): 0.98, (0.5, 0.5, 1.0): 0.30}
+"""w dt limits of :func:`_split_limit_scan` for the usual settings (the scan takes a second; a test re-runs it)."""
+
+
 def _split_limit(psi: float, phi: float, ratio_power: float) -> float:
+    known = SPLIT_LIMITS.get((psi, phi, ratio_power))
+    return known if known is not None else _split_limit_scan(psi, phi, ratio_power)
+
+
+@functools.lru_cache(maxsize=32)
+def _split_limit_scan(psi: float, phi: float, ratio_power: float) -> float:
     alphas = np.linspace(0.05, 0.95, 19)
     patterns = (0, 1, 2, 3, 5)
     uniform = stability_limit(1.0, 0.0, psi, phi)
