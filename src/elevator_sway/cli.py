@@ -115,6 +115,9 @@ def main(argv: list[str] | None = None) -> int:
     except DivergenceError as e:
         print(f"elevator-sway: diverged: {e}", file=sys.stderr)
         return 3
+    except OSError as e:
+        print(f"elevator-sway: cannot write output: {e}", file=sys.stderr)
+        return 4
 
 
 if __name__ == "__main__":

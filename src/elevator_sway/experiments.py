@@ -37,6 +37,7 @@ class ParkedDrive:
         self.l_start = self.l_end = float(l)
 
     def evaluate(self, t):
+        """(l [m], v, a, jerk = 0) at times ``t`` [s]."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         z = np.zeros_like(t)
         return np.full_like(t, self.l_start), z, z, z
@@ -46,10 +47,16 @@ class ParkedDrive:
 
 
 class TabulatedDrive:
-    """Rope length from samples (t [s], l [m]); v, a and jerk from a C2 cubic spline through them."""
+    """Rope length from samples (t [s], l [m]); v and a from a shape-preserving cubic (PCHIP) through them.
+
+    PCHIP never leaves the range of neighbouring samples, so a drive record that
+    stays inside the hoistway stays inside it between samples too (a C2 spline
+    overshoots near the start and stop of a run). The acceleration is
+    piecewise continuous; the jerk reported is its derivative.
+    """
 
     def __init__(self, t, l) -> None:
-        from scipy.interpolate import CubicSpline
+        from scipy.interpolate import PchipInterpolator
 
         t = np.asarray(t, dtype=float)
         l = np.asarray(l, dtype=float)
@@ -61,18 +68,22 @@ class TabulatedDrive:
                 raise ValueError(f"drive time series: {name}[{bad[0]}] = {arr[bad[0]]} is not finite")
         if np.any(np.diff(t) <= 0):
             raise ValueError("drive time series: t must increase strictly")
-        self._spline = CubicSpline(t, l, bc_type="clamped")
+        self._spline = PchipInterpolator(t, l)
         self.t0, self.t1 = t[0], t[-1]
         self.l_start, self.l_end = float(l[0]), float(l[-1])
         self._l = l
 
     def evaluate(self, t):
-        t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t0, self.t1)
-        inside = lambda arr: arr  # noqa: E731 - spline derivatives vanish by clamping at the ends
-        return (self._spline(t), inside(self._spline(t, 1)), self._spline(t, 2), self._spline(t, 3))
+        """(l [m], v [m/s], a [m/s2], jerk [m/s3]) at times ``t`` [s]; held (at rest) outside the samples."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        tc = np.clip(t, self.t0, self.t1)
+        inside = (t >= self.t0) & (t <= self.t1)
+        return (self._spline(tc), np.where(inside, self._spline(tc, 1), 0.0), np.where(inside, self._spline(tc, 2), 0.0),
+                np.where(inside, self._spline(tc, 3), 0.0))
 
     @property
     def l_range(self) -> tuple[float, float]:
+        """Shortest and longest rope length of the record [m]."""
         return float(self._l.min()), float(self._l.max())
 
 
@@ -166,11 +177,20 @@ def _run(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
                                 f"t_total = {s.t_total} s over {s.l_total} m, {s.t_rest} s rest before and after")
 
 
+_PARKED_SETTINGS = ("landing", "duration")
+_RUN_SETTINGS = ("v_max", "a_max", "t_total", "l_total", "direction", "t_rest", "duration")
+
+
 @dataclass(frozen=True)
 class _Experiment:
     build: Callable[[Parameters, ExperimentSettings, str], Scenario]
     settings: ExperimentSettings = field(default_factory=ExperimentSettings)
     summary: str = ""
+
+    @property
+    def uses(self) -> tuple[str, ...]:
+        """Scenario settings this experiment reads."""
+        return _PARKED_SETTINGS if self.build is _parked else _RUN_SETTINGS
 
 
 def _table2(case: int, direction: str) -> _Experiment:
@@ -205,16 +225,22 @@ def experiment(name: str, params: Parameters | None = None, **settings: Any) -> 
     unknown = [k for k in settings if k not in SETTING_NAMES]
     if unknown:
         raise ParameterError(f"unknown scenario setting(s) {unknown}; known: {', '.join(SETTING_NAMES)}")
+    unused = [k for k in settings if k not in exp.uses]
+    if unused:
+        raise ParameterError(f"scenario setting(s) {unused} do not apply to {name!r}, which takes "
+                             f"{', '.join(exp.uses)}")
     conv = {}
     for k, v in settings.items():
         if k == "direction":
             conv[k] = str(v)
         elif k == "landing":
-            if isinstance(v, str):
-                v = float(v)
-            if not float(v).is_integer():
-                raise ParameterError(f"landing = {v!r} must be an integer")
-            conv[k] = int(v)
+            try:
+                number = float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"landing = {v!r} must be an integer in [1, {params.n_landings}]") from None
+            if not number.is_integer():
+                raise ParameterError(f"landing = {v!r} must be an integer in [1, {params.n_landings}]")
+            conv[k] = int(number)
         else:
             try:
                 conv[k] = float(v)

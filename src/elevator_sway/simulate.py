@@ -56,6 +56,7 @@ class Result:
 
     @property
     def name(self) -> str:
+        """The scenario's name (used for output file names)."""
         return self.scenario.name
 
     @property
@@ -81,6 +82,9 @@ class Result:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
         try:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the mode a plain open() would
             with os.fdopen(fd, "w") as fh:
                 fh.write(",".join(self.columns) + "\n")
                 np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")

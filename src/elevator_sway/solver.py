@@ -15,6 +15,7 @@ turns a bad status into :class:`DivergenceError`.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -274,7 +275,14 @@ class Solver:
             raise ParameterError(
                 f"dt = {params.dt:g} s exceeds the stability bound {self.dt_max:.4g} s of this run "
                 f"(set by the {self.dt_limiter}; MODEL.md §9): choose dt <= {self.dt_max:.4g} s, or dt = 0 (automatic)")
-        self.dt = params.dt if params.dt > 0 else automatic_dt(self.dt_max, params.output_interval, params.dt_cap)
+        if params.dt > 0:
+            k = math.ceil(params.output_interval / params.dt - 1e-9)
+            self.dt = params.output_interval / k
+            if abs(self.dt - params.dt) > 1e-12 * params.dt:
+                warnings.warn(f"dt = {params.dt:g} s does not divide output_interval = {params.output_interval:g} s; "
+                              f"using dt = {self.dt:.6g} s (output_interval / {k})", stacklevel=2)
+        else:
+            self.dt = automatic_dt(self.dt_max, params.output_interval, params.dt_cap)
         self.record_every = max(1, int(round(params.output_interval / self.dt)))
         self.X = system.static_equilibrium(params, self.model, l0)
         self.V = np.zeros_like(self.X)
