@@ -74,7 +74,7 @@ def test_total_plate_impulse_and_contact_amplitude_are_robust_where_raw_peaks_ar
         return s.run(1.0, lambda t: np.tile(inp, (t.size, 1)))
 
     col = {n: i for i, n in enumerate(COLUMNS)}
-    results = [kicked(dt) for dt in (4e-4, 2e-4, 1e-4, 2.5e-5)]
+    results = [kicked(dt) for dt in (5e-4, 2.5e-4, 1.25e-4, 2.5e-5)]
     ref = results[-1]
     j = [col[f"plate.J_{s}"] for s in measures.SHOES]
     p = [col[f"plate.P_{s}"] for s in measures.SHOES]
