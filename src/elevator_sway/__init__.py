@@ -14,6 +14,7 @@ See MODEL.md for the equations; one module per physical part:
 - :mod:`.zhai`     the integrator (knows nothing of elevators)
 - :mod:`.solver`   compiled time stepping, breakpoint splitting, guards
 - :mod:`.experiments`, :mod:`.simulate`, :mod:`.measures`, :mod:`.cli`
+- :mod:`.linear`   linearised state-space models from the same assembly; :mod:`.resonance` maps
 """
 from ._jitcache import ensure_fresh_cache
 
@@ -21,6 +22,7 @@ ensure_fresh_cache()
 
 from .building import SineSway, TabulatedSway, mode_shape  # noqa: E402
 from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names  # noqa: E402
+from .linear import linearize, modal_analysis  # noqa: E402
 from .parameters import ParameterError, Parameters, parameter_table  # noqa: E402
 from .profile import Profile, ProfileError, stage_times  # noqa: E402
 from .simulate import Result, simulate  # noqa: E402
@@ -30,4 +32,5 @@ __version__ = "0.1.0"
 
 __all__ = ["Parameters", "ParameterError", "parameter_table", "simulate", "Result", "Scenario", "ParkedDrive",
            "TabulatedDrive", "SineSway", "TabulatedSway", "mode_shape", "Profile", "ProfileError", "stage_times",
-           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "__version__"]
+           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "linearize", "modal_analysis",
+           "__version__"]

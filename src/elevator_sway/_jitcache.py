@@ -17,11 +17,13 @@ _STAMP = _PACKAGE / "__pycache__" / "numba-sources.sha256"
 
 
 def sources_hash() -> str:
-    """SHA-256 of every ``*.py`` file of the package (sorted by name)."""
+    """SHA-256 of the package's kernel sources: every ``*.py`` file that defines a numba function."""
     digest = hashlib.sha256()
     for path in sorted(_PACKAGE.glob("*.py")):
-        digest.update(path.name.encode())
-        digest.update(path.read_bytes())
+        text = path.read_bytes()
+        if b"@njit" in text:
+            digest.update(path.name.encode())
+            digest.update(text)
     return digest.hexdigest()
 
 

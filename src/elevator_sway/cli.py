@@ -1,7 +1,9 @@
 """Command line: ``elevator-sway run EXPERIMENT [--out DIR] [--set NAME=VALUE ...] [--duration S]``.
 
 Other subcommands: ``experiments`` (list the named experiments), ``params``
-(list every parameter with unit, default and range).
+(list every parameter with unit, default and range), ``modes`` (linear modes
+at one car position), ``resonance-map`` (frequency and response maps along the
+hoistway, safe landings).
 """
 from __future__ import annotations
 
@@ -82,6 +84,48 @@ def _cmd_params(args: argparse.Namespace) -> int:
     return 0
 
 
+def _params_from(args: argparse.Namespace) -> tuple[Parameters, dict]:
+    overrides, settings = parse_sets(getattr(args, "set", None) or [])
+    return Parameters(**overrides), settings
+
+
+def _cmd_modes(args: argparse.Namespace) -> int:
+    from . import linear
+
+    params, settings = _params_from(args)
+    if settings:
+        raise ParameterError(f"modes takes parameters only, not scenario settings {list(settings)}")
+    if (args.l is None) == (args.landing is None):
+        raise ParameterError("give exactly one of --l (rope length [m]) or --landing")
+    l = args.l if args.l is not None else params.rope_length_at_landing(args.landing)
+    lin = linear.linear_model(params, l, v=args.v)
+    modes = linear.modal_analysis(lin)
+    print(f"modes of the coupled system at rope length l = {l:g} m (landing "
+          f"{1 + (params.rope_length_max - l) / params.storey_height:.1f}), v = {args.v:g} m/s; "
+          f"building: {1 / params.T1:.4f} Hz (T1 = {params.T1:g} s)")
+    print(f"{'#':>3} {'f [Hz]':>10} {'zeta':>8} {'rope':>6} {'car y':>6} {'car th':>6} {'rail':>6}  dominant")
+    for k, m in enumerate(modes[:args.count], start=1):
+        print(f"{k:>3} {m.frequency:>10.4f} {m.damping:>8.4f} {100 * m.rope:>5.1f}% {100 * m.car_y:>5.1f}% "
+              f"{100 * m.car_theta:>5.1f}% {100 * m.rail:>5.1f}%  {m.dominant}")
+    if args.npz:
+        lin.save_npz(args.npz)
+        print(f"wrote the state-space model (A, B, C, D, names) to {args.npz}")
+    return 0
+
+
+def _cmd_resonance_map(args: argparse.Namespace) -> int:
+    from .resonance_report import write_resonance_map
+
+    params, settings = _params_from(args)
+    if settings:
+        raise ParameterError(f"resonance-map takes parameters only, not scenario settings {list(settings)}")
+    if args.T1 is not None:
+        params = params.replace(T1=args.T1)
+    write_resonance_map(params, Path(args.out), n_positions=args.positions, f_max=args.fmax, n_freq=args.nfreq,
+                        n_modes=args.modes)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="elevator-sway",
                                      description="Horizontal vibration of a high-speed elevator under building sway.")
@@ -101,6 +145,26 @@ def build_parser() -> argparse.ArgumentParser:
     ex.set_defaults(func=_cmd_experiments)
     pa = sub.add_parser("params", help="list all parameters with units, defaults and ranges")
     pa.set_defaults(func=_cmd_params)
+    mo = sub.add_parser("modes", help="natural frequencies, damping and mode make-up of the linearised system")
+    mo.add_argument("--l", type=float, help="rope length [m] (167.4 = bottom landing)")
+    mo.add_argument("--landing", type=int, help="or: the landing the car is parked at")
+    mo.add_argument("--v", type=float, default=0.0, help="frozen car speed [m/s], > 0 going down (default 0)")
+    mo.add_argument("--count", type=int, default=15, help="how many modes to list (default 15)")
+    mo.add_argument("--npz", help="also write the state-space model (A, B, C, D, names) to this .npz file")
+    mo.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
+    mo.set_defaults(func=_cmd_modes)
+    rm = sub.add_parser("resonance-map", help="natural frequencies and responses along the hoistway, safe landings",
+                        description="Frequencies of the rope/car modes against car position with the building's "
+                                    "frequency band, |rope.y_mid / y_roof| and |car.a_y / y_roof| heat maps, and a "
+                                    "safe-parking table; CSV beside every figure.")
+    rm.add_argument("--out", default="out/resonance", help="output folder (default out/resonance)")
+    rm.add_argument("--T1", type=float, help="building period [s] (default: the parameter T1)")
+    rm.add_argument("--positions", type=int, default=200, help="car positions along the hoistway (default 200)")
+    rm.add_argument("--fmax", type=float, default=3.0, help="highest frequency of the response maps [Hz]")
+    rm.add_argument("--nfreq", type=int, default=400, help="frequencies of the response maps (default 400)")
+    rm.add_argument("--modes", type=int, default=8, help="modes drawn in the frequency map (default 8)")
+    rm.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
+    rm.set_defaults(func=_cmd_resonance_map)
     return parser
 
 

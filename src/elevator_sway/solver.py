@@ -224,9 +224,9 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     T_max = (model.m_car + model.rho * l_min) * (model.g + 1.5)
     omega_rope = math.sqrt(4.0 * T_max / (model.rho * seg * seg))
     omega_rail = math.sqrt(float(model.omega2.max()))
-    z_hi = params.H - l_min
-    z_lo = params.H - l_max - params.h_T - params.h_B
-    heights = np.linspace(max(z_lo, 0.0), z_hi, 400)
+    # the heights the shoes visit: upper shoes at H - l, lower shoes h_T + h_B below them
+    upper = np.linspace(params.H - l_max, params.H - l_min, 200 if l_max > l_min else 1)
+    heights = np.concatenate([upper, upper - params.h_T - params.h_B])
     inv_car = 1.0 / model.m_car + max(model.h_T, model.h_B) ** 2 / model.J_car
     omega_contact = _contact_omega(model.node_z, model.elem_lookup, model.lookup_step, model.phi, model.residual,
                                    model.residual_bracket, heights, model.k_e + model.k_cr, inv_car)

@@ -1,0 +1,301 @@
+"""Linearised state-space models of the coupled system, from the same assembly the solver uses.
+
+The system is frozen at rope length l (speed v and acceleration a held), the
+shoes in their linear range around the preloaded static equilibrium. The
+Jacobians of :func:`elevator_sway.system.accelerations` are taken by central
+differences inside a compiled loop; the force law is piecewise linear and the
+equilibrium lies inside a branch, so they are exact to round-off, and nothing
+of the physics is written twice.
+
+Second-order form: X'' = K X + C X' + F u + G u', with u = (Y_roof, F_act, M_act)
+and G the dependence on the roof *velocity* (the roller dashpots see the
+rails' quasi-static motion, and a moving rope sees the sheave velocity). With
+the state (X, W = X' - G u) this is exactly
+
+    d/dt [X; W] = [[0, I], [K, C]] [X; W] + [[G], [F + C G]] u
+
+Outputs are deviations from the static equilibrium. ``car.a_y`` omits the
+term G_y u' (a roof-velocity feedthrough into the car acceleration through the
+roller dashpots), which no proper state-space model can hold;
+:func:`linearize` reports its size relative to the rest in ``info``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from . import system
+from .parameters import Parameters
+from .system import S_FORCE
+
+__all__ = ["linearize", "LinearModel", "SecondOrderModel", "linear_model", "second_order_model", "reduced_model",
+           "modal_analysis", "Mode", "INPUT_NAMES", "OUTPUT_NAMES"]
+
+INPUT_NAMES = ("building.y_roof", "actuator.F", "actuator.M")
+OUTPUT_NAMES = ("rope.y_mid", "car.y", "car.theta", "car.a_y", "shoe.F_UL", "shoe.F_UR", "shoe.F_LL", "shoe.F_LR",
+                "rope.F_car")
+_INPUT_SLOTS = (0, 5, 6)  # positions of Y_roof, F_act, M_act in the kernel's input vector
+_YDOT_SLOT = 1
+
+
+@njit(cache=True)
+def _jacobians(X0, inp0, model, eps):
+    """Central-difference Jacobians of the accelerations and shoe forces at (X0, V = 0, inp0).
+
+    Returns (JX, JV, JU, JYd, FX, FV, FU, RX, RU): dA/dX, dA/dV, dA/du (u = Y, F, M), dA/dYdot,
+    the same for the four elastic shoe forces, and for the rope pull on the car.
+    """
+    n = X0.size
+    V0 = np.zeros(n)
+    A_p = np.empty(n)
+    A_m = np.empty(n)
+    phi_up = np.empty(model.n_modes)
+    phi_low = np.empty(model.n_modes)
+    z_cache = np.full(2, system.Z_UNSET)
+    shoes_p = np.empty((4, len(system.SHOE_FIELDS)))
+    shoes_m = np.empty((4, len(system.SHOE_FIELDS)))
+    JX = np.empty((n, n))
+    JV = np.empty((n, n))
+    FX = np.empty((4, n))
+    FV = np.empty((4, n))
+    RX = np.empty(n)
+    JU = np.empty((n, 3))
+    FU = np.empty((4, 3))
+    RU = np.empty(3)
+    JYd = np.empty(n)
+    inp = inp0.copy()
+    for j in range(n):
+        for which in range(2):
+            Xp, Xm = X0.copy(), X0.copy()
+            Vp, Vm = V0.copy(), V0.copy()
+            if which == 0:
+                Xp[j] += eps
+                Xm[j] -= eps
+            else:
+                Vp[j] += eps
+                Vm[j] -= eps
+            rp = system.accelerations(Xp, Vp, inp, model, phi_up, phi_low, z_cache, shoes_p, A_p)
+            rm = system.accelerations(Xm, Vm, inp, model, phi_up, phi_low, z_cache, shoes_m, A_m)
+            col = (A_p - A_m) / (2 * eps)
+            if which == 0:
+                JX[:, j] = col
+                RX[j] = (rp - rm) / (2 * eps)
+                for s in range(4):
+                    FX[s, j] = (shoes_p[s, S_FORCE] - shoes_m[s, S_FORCE]) / (2 * eps)
+            else:
+                JV[:, j] = col
+                for s in range(4):
+                    FV[s, j] = (shoes_p[s, S_FORCE] - shoes_m[s, S_FORCE]) / (2 * eps)
+    slots = (0, 5, 6)
+    for k in range(4):
+        inp_p, inp_m = inp0.copy(), inp0.copy()
+        slot = slots[k] if k < 3 else 1
+        inp_p[slot] += eps
+        inp_m[slot] -= eps
+        rp = system.accelerations(X0, V0, inp_p, model, phi_up, phi_low, z_cache, shoes_p, A_p)
+        rm = system.accelerations(X0, V0, inp_m, model, phi_up, phi_low, z_cache, shoes_m, A_m)
+        col = (A_p - A_m) / (2 * eps)
+        if k < 3:
+            JU[:, k] = col
+            RU[k] = (rp - rm) / (2 * eps)
+            for s in range(4):
+                FU[s, k] = (shoes_p[s, S_FORCE] - shoes_m[s, S_FORCE]) / (2 * eps)
+        else:
+            JYd[:] = col
+    return JX, JV, JU, JYd, FX, FV, FU, RX, RU
+
+
+@dataclass
+class LinearModel:
+    """The linear model as plain arrays (SI): dx/dt = A x + B u, y = C x + D u.
+
+    States: X (rope nodes [m], car y [m], theta [rad], rail modal coordinates
+    [m sqrt(kg)]) then W = X' - G u (their rates, [m/s] ...). Inputs
+    :data:`INPUT_NAMES`, outputs :data:`OUTPUT_NAMES`. ``info`` holds the
+    operating point and the size of the omitted roof-velocity feedthrough.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    state_names: list[str]
+    input_names: list[str]
+    output_names: list[str]
+    info: dict
+
+    def to_statespace(self, name: str = "elevator"):
+        """The model as a :class:`control.StateSpace` with named states, inputs and outputs.
+
+        The signals keep this project's dotted names (``building.y_roof``,
+        ``car.a_y``, ...). python-control reserves '.' for ``system.signal``
+        references in ``interconnect`` and refuses it in names given to the
+        constructor, so the labels are set on the built system; to interconnect,
+        rename them first (e.g. ``sys.input_labels = [n.replace('.', '_') for n in sys.input_labels]``).
+        """
+        import control
+
+        ss = control.StateSpace(self.A, self.B, self.C, self.D, states=self.state_names, name=name)
+        ss.input_index = {label: i for i, label in enumerate(self.input_names)}
+        ss.output_index = {label: i for i, label in enumerate(self.output_names)}
+        return ss
+
+    def save_npz(self, path) -> None:
+        """Write A, B, C, D and the signal names to ``path`` (.npz, no pickle needed to read it)."""
+        np.savez(path, A=self.A, B=self.B, C=self.C, D=self.D, states=np.array(self.state_names),
+                 inputs=np.array(self.input_names), outputs=np.array(self.output_names))
+
+
+def _state_names(model: system.Model) -> list[str]:
+    N, nm = model.n_seg, model.n_modes
+    pos = ([f"rope.q{i}" for i in range(1, N)] + ["car.y", "car.theta"]
+           + [f"rail_L.eta{n}" for n in range(nm)] + [f"rail_R.eta{n}" for n in range(nm)])
+    return pos + [f"{p}_dot" for p in pos]
+
+
+@dataclass
+class SecondOrderModel:
+    """X'' = K X + C X' + F u + G u';  y = Cx X + Cv X' + D u  (SI; X as in :mod:`elevator_sway.system`).
+
+    ``dofs`` are the indices of the full state vector that X holds (all of them
+    unless reduced); ``info`` holds the operating point, layout and model.
+    """
+
+    K: np.ndarray
+    C: np.ndarray
+    F: np.ndarray
+    G: np.ndarray
+    Cx: np.ndarray
+    Cv: np.ndarray
+    D: np.ndarray
+    dofs: np.ndarray
+    info: dict
+
+    def first_order(self) -> LinearModel:
+        """The exact first-order form with state (X, W = X' - G u)."""
+        n = self.K.shape[0]
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [self.K, self.C]])
+        B = np.vstack([self.G, self.F + self.C @ self.G])
+        C = np.hstack([self.Cx, self.Cv])
+        D = self.D + self.Cv @ self.G
+        names = [self.info["state_names"][i] for i in self.dofs]
+        states = names + [f"{name}_dot" for name in names]
+        return LinearModel(A, B, C, D, states, list(INPUT_NAMES), list(OUTPUT_NAMES), dict(self.info))
+
+
+def second_order_model(params: Parameters, l: float, v: float = 0.0, a: float = 0.0,
+                       eps: float = 1e-7) -> SecondOrderModel:
+    """Jacobians of the coupled system at rope length ``l`` [m], frozen speed ``v`` and acceleration ``a``."""
+    from .rope import rope_length_bounds_check
+
+    rope_length_bounds_check(l, params)
+    model = system.build_model(params)
+    X0 = system.static_equilibrium(params, model, l)
+    inp0 = np.array([0.0, 0.0, l, v, a, 0.0, 0.0])
+    JX, JV, JU, JYd, FX, FV, FU, RX, RU = _jacobians(X0, inp0, model, eps)
+    n = X0.size
+    G = np.zeros((n, 3))
+    G[:, 0] = JYd
+    lay = system.layout(model.n_seg, model.n_modes)
+    N = model.n_seg
+    mid = np.zeros(n)
+    if N % 2 == 0:
+        mid[N // 2 - 1] = 1.0
+    else:
+        mid[N // 2 - 1] = mid[N // 2] = 0.5
+    eye = np.eye(n)
+    zero = np.zeros(n)
+    i = lay.car_y  # car.a_y = K x + C x' + F u  (its G_y u' feedthrough is omitted, see the module docstring)
+    Cx = np.array([mid, eye[lay.car_y], eye[lay.car_theta], JX[i], *FX, RX])
+    Cv = np.array([zero, zero, zero, JV[i], *FV, zero])
+    D = np.vstack([np.zeros((3, 3)), JU[i], FU, RU])
+    info = {"l": l, "v": v, "a": a, "params": params, "layout": lay, "model": model, "equilibrium": X0,
+            "state_names": _state_names(model)[:n], "roof_velocity_feedthrough_car_a_y": float(JYd[i])}
+    return SecondOrderModel(JX, JV, JU, G, Cx, Cv, D, np.arange(n), info)
+
+
+def linear_model(params: Parameters, l: float, v: float = 0.0, a: float = 0.0, eps: float = 1e-7) -> LinearModel:
+    """Linearise at rope length ``l`` [m], frozen speed ``v`` [m/s] (> 0 down) and acceleration ``a`` [m/s2].
+
+    Returns a :class:`LinearModel`; see the module docstring for the form.
+    """
+    return second_order_model(params, l, v, a, eps).first_order()
+
+
+def linearize(params: Parameters, l: float, v: float = 0.0, a: float = 0.0):
+    """The coupled system frozen at rope length ``l`` [m] (speed ``v`` [m/s], acceleration ``a`` [m/s2]).
+
+    Returns a :class:`control.StateSpace` with inputs ``building.y_roof`` [m],
+    ``actuator.F`` [N], ``actuator.M`` [N.m] and outputs ``rope.y_mid`` [m],
+    ``car.y`` [m], ``car.theta`` [rad], ``car.a_y`` [m/s2], ``shoe.F_UL`` ...
+    ``shoe.F_LR`` [N] (deviations from the preload equilibrium), ``rope.F_car`` [N].
+    States are named (``rope.q1`` ..., ``car.y``, ``car.theta``, ``rail_L.eta0`` ..., and ``*_dot``).
+    """
+    return linear_model(params, l, v, a).to_statespace(name="elevator")
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One vibration mode: frequency [Hz], damping ratio, and where its kinetic energy sits (fractions)."""
+
+    frequency: float
+    damping: float
+    rope: float
+    car_y: float
+    car_theta: float
+    rail: float
+
+    @property
+    def dominant(self) -> str:
+        """The part that carries most of the mode's kinetic energy."""
+        parts = {"rope": self.rope, "car translation": self.car_y, "car rotation": self.car_theta, "rail": self.rail}
+        return max(parts, key=parts.get)
+
+
+def modal_analysis(lin: LinearModel) -> list[Mode]:
+    """Natural frequencies, damping ratios and kinetic-energy shares of the modes, sorted by frequency.
+
+    One entry per complex-conjugate pair (overdamped real modes are left out).
+    """
+    lam, vecs = np.linalg.eig(lin.A)
+    model, lay = lin.info["model"], lin.info["layout"]
+    n = lin.A.shape[0] // 2
+    h = 1.0 / model.n_seg
+    l = lin.info["l"]
+    mass = np.ones(n)
+    mass[lay.rope] = model.rho * l * h
+    mass[lay.car_y] = model.m_car
+    mass[lay.car_theta] = model.J_car
+    modes = []
+    for k in np.flatnonzero(lam.imag > 1e-9):
+        vel = lam[k] * vecs[:n, k]
+        ke = mass * np.abs(vel) ** 2
+        total = ke.sum()
+        wn = abs(lam[k])
+        modes.append(Mode(wn / (2 * np.pi), -lam[k].real / wn, ke[lay.rope].sum() / total, ke[lay.car_y] / total,
+                          ke[lay.car_theta] / total, (ke[lay.rail_left].sum() + ke[lay.rail_right].sum()) / total))
+    return sorted(modes, key=lambda m: m.frequency)
+
+
+def reduced_model(som: SecondOrderModel) -> SecondOrderModel:
+    """The rope-and-car model with the rails condensed statically (Guyan), for fast maps below ~10 Hz.
+
+    The rails' lowest mode is 26 Hz, far above the rope and car modes (0.2-8 Hz),
+    so at those frequencies the rails act as their static flexibility in
+    series with the rollers: X_rail = T X_a + S u with T = -K_rr^-1 K_ra.
+    The rails' inertia and damping are dropped (the roller dashpots on the car
+    side are kept). Same inputs and outputs.
+    """
+    lay = som.info["layout"]
+    a = np.r_[np.arange(lay.rope.start, lay.rope.stop), lay.car_y, lay.car_theta]
+    r = np.setdiff1d(np.arange(som.K.shape[0]), a)
+    K_rr_inv = np.linalg.inv(som.K[np.ix_(r, r)])
+    T = -K_rr_inv @ som.K[np.ix_(r, a)]
+    S = -K_rr_inv @ som.F[r]
+    K_ar = som.K[np.ix_(a, r)]
+    return SecondOrderModel(
+        K=som.K[np.ix_(a, a)] + K_ar @ T, C=som.C[np.ix_(a, a)], F=som.F[a] + K_ar @ S, G=som.G[a],
+        Cx=som.Cx[:, a] + som.Cx[:, r] @ T, Cv=som.Cv[:, a], D=som.D + som.Cx[:, r] @ S, dofs=som.dofs[a],
+        info=dict(som.info, reduced=True))
