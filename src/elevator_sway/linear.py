@@ -53,7 +53,8 @@ def _jacobians(X0, inp0, model, eps):
     A_m = np.empty(n)
     phi_up = np.empty(model.n_modes)
     phi_low = np.empty(model.n_modes)
-    z_cache = np.full(2, system.Z_UNSET)
+    z_cache = np.zeros(system.Z_CACHE_SIZE)
+    z_cache[:2] = system.Z_UNSET
     shoes_p = np.empty((4, len(system.SHOE_FIELDS)))
     shoes_m = np.empty((4, len(system.SHOE_FIELDS)))
     JX = np.empty((n, n))

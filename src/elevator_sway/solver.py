@@ -125,7 +125,8 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     An = np.empty(n)
     phi_up = np.empty(model.n_modes)
     phi_low = np.empty(model.n_modes)
-    z_cache = np.full(2, system.Z_UNSET)
+    z_cache = np.zeros(system.Z_CACHE_SIZE)
+    z_cache[:2] = system.Z_UNSET
     shoes_new = np.empty_like(shoes)
     inp = np.empty(inputs.shape[1])
     n_rec = 0

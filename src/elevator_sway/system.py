@@ -110,9 +110,34 @@ Z_UNSET = -1.0e30
 """Height that no shoe ever has: marks the mode-shape cache empty (not NaN: the kernel is built with fastmath)."""
 
 
+Z_CACHE_SIZE = 7
+"""Scratch of :func:`accelerations`: [z_up, z_low, R_uu, R_ul, R_ll, r_up, r_low] of the last shoe heights."""
+
+
 def fresh_z_cache() -> np.ndarray:
-    """An empty mode-shape cache for :func:`accelerations`."""
-    return np.full(2, Z_UNSET)
+    """An empty rail-point cache for :func:`accelerations`."""
+    out = np.zeros(Z_CACHE_SIZE)
+    out[:2] = Z_UNSET
+    return out
+
+
+@njit(cache=True, inline='always')
+def _rail_at_shoes(model, z_up, z_low, phi_up, phi_low, cache):
+    """Rail data at the two shoe heights, recomputed only when a height changed (a parked car never does).
+
+    Fills phi_up, phi_low (kept mode shapes) and returns (R_uu, R_ul, R_ll, r_up, r_low): the 2x2
+    residual flexibility [m/N] and the residual bracket-motion shapes [m/m].
+    """
+    if z_up != cache[0] or z_low != cache[1]:
+        eu, u1, u2, u3, u4, r_up = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
+                                               model.residual_bracket, z_up, phi_up, cache, 0)
+        el, l1, l2, l3, l4, r_low = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
+                                                model.residual_bracket, z_low, phi_low, cache, 1)
+        cache[2] = _residual_between(model.residual, eu, u1, u2, u3, u4, eu, u1, u2, u3, u4)
+        cache[3] = _residual_between(model.residual, eu, u1, u2, u3, u4, el, l1, l2, l3, l4)
+        cache[4] = _residual_between(model.residual, el, l1, l2, l3, l4, el, l1, l2, l3, l4)
+        cache[5], cache[6] = r_up, r_low
+    return cache[2], cache[3], cache[4], cache[5], cache[6]
 
 
 @njit(cache=True, inline='always')
@@ -214,8 +239,8 @@ def _rail_shoes(dm_up, dm_low, rate_up, rate_low, R_uu, R_ul, R_ll, f0, k_e, k_c
 def accelerations(X, V, inp, model, phi_up, phi_low, z_cache, shoes, A):
     """Fill A = X'' of the coupled system at state (X, V) and inputs ``inp``; per-shoe data into ``shoes``.
 
-    ``phi_up``, ``phi_low`` (n_modes) and ``z_cache`` (2, from :func:`fresh_z_cache`) are
-    scratch that holds the rail mode shapes at the shoes between calls.
+    ``phi_up``, ``phi_low`` (n_modes) and ``z_cache`` (from :func:`fresh_z_cache`) are
+    scratch that holds the rail data at the shoes between calls.
     Returns the rope's lateral pull on the car [N].
     """
     N = model.n_seg
@@ -235,13 +260,7 @@ def accelerations(X, V, inp, model, phi_up, phi_low, z_cache, shoes, A):
     z_low = z_up - model.h_T - model.h_B
 
     # rails at the shoes: kept modes + static residual of the dropped ones (MODEL.md §6, rail.py)
-    eu, u1, u2, u3, u4, r_up = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
-                                           model.residual_bracket, z_up, phi_up, z_cache, 0)
-    el, l1, l2, l3, l4, r_low = _rail_point(model.node_z, model.elem_lookup, model.lookup_step, model.phi,
-                                            model.residual_bracket, z_low, phi_low, z_cache, 1)
-    R_uu = _residual_between(model.residual, eu, u1, u2, u3, u4, eu, u1, u2, u3, u4)
-    R_ul = _residual_between(model.residual, eu, u1, u2, u3, u4, el, l1, l2, l3, l4)
-    R_ll = _residual_between(model.residual, el, l1, l2, l3, l4, el, l1, l2, l3, l4)
+    R_uu, R_ul, R_ll, r_up, r_low = _rail_at_shoes(model, z_up, z_low, phi_up, phi_low, z_cache)
     XL, XR, VL, VR = X[i_l:i_r], X[i_r:i_r + nm], V[i_l:i_r], V[i_r:i_r + nm]
     wL_up, wR_up, wL_low, wR_low, wLd_up, wRd_up, wLd_low, wRd_low = _rail_displacements(
         phi_up, phi_low, XL, XR, VL, VR)
