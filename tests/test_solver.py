@@ -178,3 +178,27 @@ def test_chunked_run_equals_single_run():
     np.testing.assert_array_equal(r1, r2)
     state = one.get_state()
     np.testing.assert_array_equal(state["X"], two.get_state()["X"])
+
+
+def test_automatic_step_follows_the_rope_length_block_by_block():
+    """dt = 0: each 2 s block takes the largest safe step for its rope lengths (0.5 ms low in the shaft, less at
+    the 17.4 m rope at the top of up-5); every step divides the output interval and lies within its block's bound."""
+    from elevator_sway.solver import ADAPT_BLOCK, K_DT, stability_bound
+
+    p = es.Parameters()
+    sc = es.experiment("up-5", p)
+    inp0 = sc.inputs(np.array([0.0]))[0]
+    s = Solver(p, inp0[2], sc.l_range, inputs0=inp0)
+    steps = []
+    while s.time < sc.duration - 1e-9:
+        t_block = s.time
+        s.run(min(sc.duration, t_block + ADAPT_BLOCK), sc.inputs)
+        dt = s.carry[K_DT]
+        l = sc.inputs(np.linspace(t_block, s.time, 50))[:, 2]
+        bound, _ = stability_bound(p, s.model, l.min(), l.max())
+        assert dt <= bound
+        k = p.output_interval / dt
+        assert abs(k - round(k)) < 1e-9
+        steps.append(dt)
+    assert steps[0] == p.dt_cap and min(steps) < 0.8 * p.dt_cap
+    assert s.dt == min(steps)  # reported: the smallest step used

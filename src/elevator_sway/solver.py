@@ -44,8 +44,13 @@ _C_F, _C_P, _C_GAP, _C_L, _C_JF, _C_JP = 5, 9, 13, 17, 23, 27
 # time is origin + steps * dt (an integer count, so a run split into pieces is bit-identical to one run)
 K_T, K_DTPREV, K_SPLITS, K_STEPS = 0, 1, 2, 3
 K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD = 4, 8, 12, 16, 20
-K_T0 = 24
-CARRY_SIZE = 25
+K_T0 = 24  # time origin of the current block of equal steps
+K_DT = 25  # step of the current block
+CARRY_SIZE = 26
+
+ADAPT_BLOCK = 2.0
+"""With dt = 0 the step is chosen afresh for every block of this many seconds (aligned to the start time),
+from the stability bound of the rope lengths that block visits [s]."""
 
 STATUS_OK, STATUS_NONFINITE, STATUS_GROWTH = 0, 1, 2
 # physical bounds beyond which a run has diverged, not merely shaken hard
@@ -284,7 +289,11 @@ class Solver:
                               f"using dt = {self.dt:.6g} s (output_interval / {k})", stacklevel=2)
         else:
             self.dt = automatic_dt(self.dt_max, params.output_interval, params.dt_cap)
-        self.record_every = max(1, int(round(params.output_interval / self.dt)))
+        self.adaptive = params.dt == 0
+        self.t_start = t0
+        first_dt = self.dt
+        if self.adaptive:
+            self.dt = math.inf  # becomes the smallest step the blocks have used
         self.X = system.static_equilibrium(params, self.model, l0)
         self.V = np.zeros_like(self.X)
         self.A = np.zeros_like(self.X)
@@ -298,7 +307,10 @@ class Solver:
         self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_T] = t0
         self.carry[K_T0] = t0
-        self.carry[K_DTPREV] = self.dt
+        self.carry[K_DTPREV] = first_dt
+        self.carry[K_DT] = first_dt
+        if self.adaptive:
+            self.carry[K_T0] = t0 - ADAPT_BLOCK  # no block started yet
         self.carry[K_FPREV:K_FPREV + 4] = self.shoes[:, S_FORCE]
         self.carry[K_PPREV:K_PPREV + 4] = self.shoes[:, S_P]
         self.carry[K_DMOLD:K_DMOLD + 4] = self.shoes[:, S_MODAL]
@@ -327,15 +339,56 @@ class Solver:
             raise InputError(f"drive.v = {inp[i, 3]:g} m/s at t = {t[i]:.6g} s reaches the rope's critical speed "
                              f"{v_crit[i]:.4g} m/s (MODEL.md §3 needs T - rho v^2 > 0)")
 
+    def _block_step(self, t_from: float, t_to: float, input_fn: InputFn) -> float:
+        """The automatic step [s] for the block [t_from, t_to]: from the bound of the rope lengths it visits."""
+        p = self.params
+        t = np.linspace(t_from, t_to, max(2, int(round((t_to - t_from) / p.output_interval)) + 1))
+        l = np.asarray(input_fn(t), dtype=float)[:, 2]
+        if not np.all(np.isfinite(l)):
+            return self.dt  # the input check names the bad value when the block runs
+        margin = 0.5 * p.output_interval * float(np.max(np.abs(np.diff(l)), initial=0.0)) / (t[1] - t[0])
+        lo = max(p.rope_length_min, float(l.min()) - margin)
+        hi = min(p.rope_length_max, float(l.max()) + margin)
+        bound, _ = stability_bound(p, self.model, lo, hi)
+        return automatic_dt(bound, p.output_interval, p.dt_cap)
+
     def run(self, t_end: float, input_fn: InputFn, chunk_steps: int = 4000, on_chunk=None) -> np.ndarray:
         """Advance to ``t_end`` [s]; returns the records (rows of :data:`COLUMNS`) after the current time.
 
-        ``on_chunk(t)`` is called after every chunk (for progress bars).
+        With the automatic step (dt = 0) each :data:`ADAPT_BLOCK` of time gets the largest safe step for
+        the rope lengths it visits (the steps always divide the output interval, so the records stay on
+        their grid). ``on_chunk(t)`` is called after every chunk (for progress bars).
         """
+        out = []
+        while True:
+            time_now = self.time
+            if self.adaptive:
+                block = math.floor((time_now - self.t_start) / ADAPT_BLOCK + 1e-9)
+                block_start = self.t_start + block * ADAPT_BLOCK
+                block_end = block_start + ADAPT_BLOCK
+                if abs(time_now - block_start) < 1e-9 * ADAPT_BLOCK and self.carry[K_T0] != block_start:
+                    # a new block: new origin, new step
+                    dt_new = self._block_step(block_start, block_end, input_fn)
+                    self.carry[K_T0] = block_start
+                    self.carry[K_STEPS] = 0.0
+                    self.carry[K_DT] = dt_new
+                    self.dt = min(self.dt, dt_new)
+                segment_end = min(t_end, block_end)
+            else:
+                segment_end = t_end
+            dt = float(self.carry[K_DT])
+            n_total = int(round((segment_end - time_now) / dt))
+            if n_total <= 0:
+                break
+            out.extend(self._run_steps(n_total, dt, input_fn, chunk_steps, on_chunk))
+            if segment_end >= t_end - 0.5 * dt:
+                break
+        return np.concatenate(out) if out else np.empty((0, N_COLS))
+
+    def _run_steps(self, n_total: int, dt: float, input_fn: InputFn, chunk_steps: int, on_chunk) -> list:
         p = self.params
-        dt = self.dt
-        n_total = int(round((t_end - self.time) / dt))
-        chunk = max(self.record_every, (chunk_steps // self.record_every) * self.record_every)
+        record_every = max(1, int(round(p.output_interval / dt)))
+        chunk = max(record_every, (chunk_steps // record_every) * record_every)
         out = []
         done = 0
         while done < n_total:
@@ -345,9 +398,9 @@ class Solver:
             if inputs.shape != (n + 1, len(system.INPUTS)):
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
             self._check_inputs(t, inputs)
-            records = np.empty((n // self.record_every + 1, N_COLS))
+            records = np.empty((n // record_every + 1, N_COLS))
             status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                           inputs, self.record_every, self.model, p.zhai_psi, p.zhai_phi,
+                                           inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
                                            p.zhai_split_min, p.zhai_ratio_power, records)
             self.shoes[...] = shoes
             out.append(records[:n_rec])
@@ -360,7 +413,7 @@ class Solver:
             done += n
             if on_chunk is not None:
                 on_chunk(self.time)
-        return np.concatenate(out) if out else np.empty((0, N_COLS))
+        return out
 
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of the complete internal state (for checkpoints and FMU state)."""
