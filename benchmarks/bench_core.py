@@ -72,7 +72,7 @@ class ZhaiRun:
     @property
     def steps(self) -> int:
         """Inner steps: full steps plus breakpoint splits."""
-        return int(round(self.span / self.result.dt)) + self.splits
+        return self.result.steps + self.splits
 
     @property
     def rtf(self) -> float:
@@ -207,7 +207,8 @@ def print_zhai(run: ZhaiRun) -> None:
     r = run.result
     print(f"  Zhai (elevator_sway.simulate, warm, best of {REPEATS})")
     print(f"    wall time          {run.wall:.4f} s")
-    print(f"    step dt            {r.dt:.6g} s (stability bound {r.dt_max:.4g} s, set by the {r.dt_limiter})")
+    print(f"    step dt            {r.dt:.6g} s smallest, automatic per 2 s block (whole-run bound {r.dt_max:.4g} s, "
+          f"set by the {r.dt_limiter})")
     print(f"    inner steps        {run.steps} ({run.steps - run.splits} steps + {run.splits} breakpoint splits)")
     print(f"    inner steps / s    {run.steps / run.wall:.4g}")
     print(f"    real-time factor   {run.rtf:.1f} (target >= {RTF_TARGET:g}: {verdict(run.rtf >= RTF_TARGET, 'met', 'below')})")

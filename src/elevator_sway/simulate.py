@@ -19,7 +19,7 @@ import numpy as np
 from . import measures
 from .experiments import Scenario, experiment
 from .parameters import Parameters
-from .solver import COLUMNS, UNITS, Solver
+from .solver import COLUMNS, K_NSTEPS, UNITS, Solver
 
 __all__ = ["simulate", "Result"]
 
@@ -29,8 +29,10 @@ class Result:
     """Time series of one run: ``result[name]`` is the column ``name`` (see :data:`elevator_sway.solver.COLUMNS`).
 
     Attributes: ``data`` (n_samples, n_columns) array in SI units, ``columns``,
-    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt`` (the step
-    used [s]), ``dt_max`` (the stability bound [s]) and ``dt_limiter`` (what sets it).
+    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt`` (the
+    smallest step used [s]), ``steps`` (full steps taken; breakpoint splits add
+    the last value of ``solver.splits``), ``dt_max`` (the stability bound of the
+    whole run [s]) and ``dt_limiter`` (what sets it).
     """
 
     data: np.ndarray
@@ -40,6 +42,7 @@ class Result:
     dt_max: float = float("nan")
     dt_limiter: str = ""
     dt: float = float("nan")
+    steps: int = 0
     columns: list[str] = field(default_factory=lambda: list(COLUMNS))
     units: list[str] = field(default_factory=lambda: list(UNITS))
 
@@ -154,7 +157,8 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
         if bar is not None:
             bar.close()
     data = np.vstack([solver.initial_record[None, :], rows])
-    return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter, solver.dt)
+    return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter, solver.dt,
+                  int(solver.carry[K_NSTEPS]))
 
 
 def _stderr_is_tty() -> bool:

@@ -46,7 +46,8 @@ K_T, K_DTPREV, K_SPLITS, K_STEPS = 0, 1, 2, 3
 K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD = 4, 8, 12, 16, 20
 K_T0 = 24  # time origin of the current block of equal steps
 K_DT = 25  # step of the current block
-CARRY_SIZE = 26
+K_NSTEPS = 26  # full steps taken since the start (all blocks)
+CARRY_SIZE = 27
 
 ADAPT_BLOCK = 2.0
 """With dt = 0 the step is chosen afresh for every block of this many seconds (aligned to the start time),
@@ -177,6 +178,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
             if done > 1.0 - 1e-12:
                 done = 1.0
         carry[K_STEPS] += 1.0
+        carry[K_NSTEPS] += 1.0
         carry[K_T] = carry[K_T0] + carry[K_STEPS] * dt
         if (k + 1) % record_every == 0:
             status = _check(X, model)
