@@ -78,7 +78,8 @@ class Parameters:
     rope_hitch_moment: bool = _p(True, "1", "include the restoring moment -T(1) h_T theta of the rope pull [choice]")
     dt: float = _p(0.0, "s", "Zhai time step; 0 = automatic: largest output_interval/k <= min(dt_cap, 0.9 stability bound)",
                    0.0, 0.05)
-    dt_cap: float = _p(6.25e-4, "s", "largest step the automatic dt may take (accuracy, shown converged)", 0.0, 0.05, lo_open=True)
+    dt_cap: float = _p(6.25e-4, "s", "largest step the automatic dt may take (accuracy, shown converged)", 0.0, 0.05,
+                       lo_open=True)
     zhai_psi: float = _p(0.5, "1", "Zhai parameter psi (displacement)", 0.0, 1.0)
     zhai_phi: float = _p(0.5, "1", "Zhai parameter phi (velocity); must not exceed psi", 0.0, 1.0)
     zhai_split_min: float = _p(0.1, "1", "smallest step fraction a breakpoint split may create", 0.0, 0.5)
