@@ -111,3 +111,30 @@ def test_model_without_residual_flexibility_is_also_conservative():
     e0, energies, rec, _ = _free_vibration(p, 28, 0.01, 5.0)
     assert rec[:, 9:13].max() == 0.0
     assert np.abs(energies - e0).max() / e0 < 1e-4
+
+
+def test_state_feedback_of_the_active_guides():
+    """A zero feedback gain changes nothing (bit for bit); a velocity gain on the car is a damper on it."""
+    import elevator_sway as es
+
+    p = Parameters(A_roof=0.0)
+    l0 = p.rope_length_at_landing(28)
+    n = system.layout(p.n_rope_segments, p.n_rail_modes).size
+    X_ref = system.static_equilibrium(p, system.build_model(p), l0)
+
+    def kicked(feedback):
+        s = Solver(p, l0, (l0, l0), feedback=feedback)
+        s.V[s.layout.car_y] = 0.02
+        return s.run(5.0, lambda t: np.tile([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0], (t.size, 1)))
+
+    free = kicked(None)
+    np.testing.assert_array_equal(kicked((np.zeros((2, 2 * n)), X_ref)), free)
+    gain = np.zeros((2, 2 * n))
+    c = 2 * 0.3 * np.sqrt(4 * p.k_e * p.m_car)  # 30 % of critical for the car on its rollers
+    gain[0, n + system.layout(p.n_rope_segments, p.n_rail_modes).car_y] = c
+    damped = kicked((gain, X_ref))
+    late = damped[:, 0] > 3.0
+    assert np.abs(damped[late, 2]).max() < 0.3 * np.abs(free[late, 2]).max()
+    with pytest.raises(ValueError, match="feedback gain"):
+        Solver(p, l0, (l0, l0), feedback=(np.zeros((2, 3)), X_ref))
+    assert es.Scenario.__dataclass_fields__["feedback"].default is None

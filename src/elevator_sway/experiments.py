@@ -102,6 +102,9 @@ class Scenario:
         Simulated time [s].
     actuator : callable t -> (F [N], M [N.m]) arrays, optional
         Active guide force and moment on the car (default none).
+    feedback : (gain, reference), optional
+        Linear state feedback of the active guides, added to the actuator:
+        [F; M] = -gain @ [X - reference; V] (see :func:`elevator_sway.system.with_feedback`).
     name : str
         Label used for output files.
     """
@@ -112,6 +115,7 @@ class Scenario:
     actuator: Callable | None = None
     name: str = "custom"
     description: str = ""
+    feedback: Any = None
 
     def inputs(self, t: np.ndarray) -> np.ndarray:
         """Input matrix (len(t), 7) in the order of :data:`elevator_sway.system.INPUTS`."""

@@ -133,11 +133,11 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
         raise TypeError("scenario settings apply to named experiments only; build the Scenario with them instead")
     elif duration is not None:
         scenario = Scenario(scenario.sway, scenario.drive, float(duration), scenario.actuator, scenario.name,
-                            scenario.description)
+                            scenario.description, scenario.feedback)
     t0 = 0.0
     start = _time.perf_counter()
     inp0 = scenario.inputs(np.array([t0]))[0]
-    solver = Solver(params, float(inp0[2]), scenario.l_range, t0=t0, inputs0=inp0)
+    solver = Solver(params, float(inp0[2]), scenario.l_range, t0=t0, inputs0=inp0, feedback=scenario.feedback)
     bar = None
     if progress is not False:
         from tqdm import tqdm

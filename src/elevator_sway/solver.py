@@ -269,13 +269,17 @@ class Solver:
         Start time [s].
     inputs0 : array (7,), optional
         Inputs at t0 (default: car at rest at l0, no sway, no actuator).
+    feedback : (gain, reference), optional
+        Active-guide state feedback (:func:`elevator_sway.system.with_feedback`).
     """
 
     def __init__(self, params: Parameters, l0: float, l_range: tuple[float, float] | None = None, t0: float = 0.0,
-                 inputs0: np.ndarray | None = None) -> None:
+                 inputs0: np.ndarray | None = None, feedback=None) -> None:
         self.params = params
         rope.rope_length_bounds_check(l0, params)
         self.model = system.build_model(params)
+        if feedback is not None:
+            self.model = system.with_feedback(self.model, *feedback)
         self.layout = system.layout(self.model.n_seg, self.model.n_modes)
         lo, hi = l_range if l_range is not None else (params.rope_length_min, params.rope_length_max)
         self.dt_max, self.dt_limiter = stability_bound(params, self.model, min(lo, l0), max(hi, l0))

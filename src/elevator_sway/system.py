@@ -27,7 +27,7 @@ from . import car, rail, rope, shoe
 from .building import mode_shape
 from .parameters import Parameters
 
-__all__ = ["Model", "build_model", "accelerations", "Layout", "INPUTS", "SHOES", "static_equilibrium", "energy",
+__all__ = ["Model", "build_model", "with_feedback", "accelerations", "Layout", "INPUTS", "SHOES", "static_equilibrium", "energy",
            "SHOE_FIELDS"]
 
 INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
@@ -68,6 +68,8 @@ class Model(NamedTuple):
     bracket_forcing: np.ndarray  # b_n: modal force per metre of roof sway
     residual: np.ndarray      # (n_dof_rail, n_dof_rail) residual flexibility, zeros if off
     residual_bracket: np.ndarray  # (n_dof_rail,), zeros if off
+    feedback_gain: np.ndarray  # (2, 2 n_state) active-guide state feedback [F_act; M_act] = -G [X - X_ref; V]; (0, 0) = none
+    feedback_ref: np.ndarray   # (n_state,) state the feedback acts about (the static equilibrium)
 
 
 class Layout(NamedTuple):
@@ -103,7 +105,23 @@ def build_model(params: Parameters) -> Model:
         delta0=params.delta0, d0=params.d0, c_sr=params.c_sr, hitch_moment=bool(params.rope_hitch_moment),
         node_z=rm.node_z, elem_lookup=lookup, lookup_step=step, phi=rm.phi, omega2=rm.omega**2,
         damping=2 * params.zeta_rail * rm.omega,
-        bracket_forcing=rm.bracket_forcing, residual=residual, residual_bracket=bracket)
+        bracket_forcing=rm.bracket_forcing, residual=residual, residual_bracket=bracket,
+        feedback_gain=np.zeros((0, 0)), feedback_ref=np.zeros(0))
+
+
+def with_feedback(model: Model, gain: np.ndarray, reference: np.ndarray) -> Model:
+    """The model with an active-guide state feedback: actuator.F, actuator.M += -gain @ [X - reference; V].
+
+    ``gain`` is (2, 2 n) with n the state size (rows: force [N per state unit], moment [N.m per state unit]).
+    """
+    n = layout(model.n_seg, model.n_modes).size
+    gain = np.ascontiguousarray(gain, dtype=float)
+    reference = np.ascontiguousarray(reference, dtype=float)
+    if gain.shape != (2, 2 * n) or reference.shape != (n,):
+        raise ValueError(f"feedback gain must be (2, {2 * n}) and reference ({n},); got {gain.shape}, {reference.shape}")
+    if not (np.all(np.isfinite(gain)) and np.all(np.isfinite(reference))):
+        raise ValueError("feedback gain and reference must be finite")
+    return model._replace(feedback_gain=gain, feedback_ref=reference)
 
 
 Z_UNSET = -1.0e30
@@ -281,6 +299,15 @@ def accelerations(X, V, inp, model, phi_up, phi_low, z_cache, shoes, A):
     rope.rope_accelerations(X, V, N, q0, q0d, y_up, yd_up, l, v, a, model.rho, model.m_car, model.g,
                             model.c_rope, A)
     F_rope = rope.rope_force_on_car(q_last, y_up, N, l, a, model.rho, model.m_car, model.g)
+
+    # active guides: external actuator input plus an optional linear state feedback
+    if model.feedback_gain.shape[0] == 2:
+        G, ref = model.feedback_gain, model.feedback_ref
+        n_state = ref.size
+        for j in range(n_state):
+            dx = X[j] - ref[j]
+            F_act -= G[0, j] * dx + G[0, n_state + j] * V[j]
+            M_act -= G[1, j] * dx + G[1, n_state + j] * V[j]
 
     # car (MODEL.md §5)
     T_hitch = model.m_car * (model.g - a)
