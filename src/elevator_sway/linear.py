@@ -53,8 +53,7 @@ def _jacobians(X0, inp0, model, eps):
     A_m = np.empty(n)
     phi_up = np.empty(model.n_modes)
     phi_low = np.empty(model.n_modes)
-    z_cache = np.zeros(system.Z_CACHE_SIZE)
-    z_cache[:2] = system.Z_UNSET
+    z_cache = system.fresh_z_cache()
     shoes_p = np.empty((4, len(system.SHOE_FIELDS)))
     shoes_m = np.empty((4, len(system.SHOE_FIELDS)))
     JX = np.empty((n, n))

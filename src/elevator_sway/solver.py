@@ -23,6 +23,7 @@ from numba import njit
 
 from . import rope, system, zhai
 from .parameters import ParameterError, Parameters
+from .profile import A_MAX_LIMIT
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
 
 __all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "stability_bound", "automatic_dt", "advance"]
@@ -131,8 +132,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     An = np.empty(n)
     phi_up = np.empty(model.n_modes)
     phi_low = np.empty(model.n_modes)
-    z_cache = np.zeros(system.Z_CACHE_SIZE)
-    z_cache[:2] = system.Z_UNSET
+    z_cache = system.fresh_z_cache()
     shoes_new = np.empty_like(shoes)
     inp = np.empty(inputs.shape[1])
     n_rec = 0
@@ -216,11 +216,13 @@ def _contact_omega(node_z, lookup, step, phi, residual, residual_bracket, height
     return omega
 
 
-def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max: float) -> tuple[float, str]:
+def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max: float,
+                    a_min: float = -A_MAX_LIMIT) -> tuple[float, str]:
     """Largest stable Zhai step [s] for rope lengths in [l_min, l_max], and what limits it.
 
     Bounds the highest circular frequency of the discrete system from above:
-    the rope's tridiagonal stiffness by Gershgorin at the shortest rope, the
+    the rope's tridiagonal stiffness by Gershgorin at the shortest rope (tension at the most
+    negative drive acceleration ``a_min`` [m/s2], default the profile limit -1.5), the
     highest kept rail mode, and a shoe with its retainer plate on the rail (the
     series stiffness of k_e + k_cr and the residual rail flexibility, acting on
     the kept rail modes and the car) anywhere in the travelled range. With
@@ -229,7 +231,7 @@ def stability_bound(params: Parameters, model: system.Model, l_min: float, l_max
     """
     h = 1.0 / model.n_seg
     seg = l_min * h
-    T_max = (model.m_car + model.rho * l_min) * (model.g + 1.5)
+    T_max = (model.m_car + model.rho * l_min) * (model.g - min(a_min, 0.0))
     omega_rope = math.sqrt(4.0 * T_max / (model.rho * seg * seg))
     omega_rail = math.sqrt(float(model.omega2.max()))
     # the heights the shoes visit: upper shoes at H - l, lower shoes h_T + h_B below them
@@ -349,13 +351,14 @@ class Solver:
         """The automatic step [s] for the block [t_from, t_to]: from the bound of the rope lengths it visits."""
         p = self.params
         t = np.linspace(t_from, t_to, max(2, int(round((t_to - t_from) / p.output_interval)) + 1))
-        l = np.asarray(input_fn(t), dtype=float)[:, 2]
-        if not np.all(np.isfinite(l)):
-            return self.dt  # the input check names the bad value when the block runs
+        inputs = np.asarray(input_fn(t), dtype=float)
+        l, a = inputs[:, 2], inputs[:, 4]
+        if not (np.all(np.isfinite(l)) and np.all(np.isfinite(a))):
+            return float(self.carry[K_DT])  # the input check names the bad value when the block runs
         margin = 0.5 * p.output_interval * float(np.max(np.abs(np.diff(l)), initial=0.0)) / (t[1] - t[0])
         lo = max(p.rope_length_min, float(l.min()) - margin)
         hi = min(p.rope_length_max, float(l.max()) + margin)
-        bound, _ = stability_bound(p, self.model, lo, hi)
+        bound, _ = stability_bound(p, self.model, lo, hi, min(float(a.min()), -A_MAX_LIMIT))
         return automatic_dt(bound, p.output_interval, p.dt_cap)
 
     def run(self, t_end: float, input_fn: InputFn, chunk_steps: int = 4000, on_chunk=None) -> np.ndarray:

@@ -132,10 +132,12 @@ Z_CACHE_SIZE = 7
 """Scratch of :func:`accelerations`: [z_up, z_low, R_uu, R_ul, R_ll, r_up, r_low] of the last shoe heights."""
 
 
-def fresh_z_cache() -> np.ndarray:
-    """An empty rail-point cache for :func:`accelerations`."""
+@njit(cache=True)
+def fresh_z_cache():
+    """An empty rail-point cache for :func:`accelerations` (callable from compiled code too)."""
     out = np.zeros(Z_CACHE_SIZE)
-    out[:2] = Z_UNSET
+    out[0] = Z_UNSET
+    out[1] = Z_UNSET
     return out
 
 
