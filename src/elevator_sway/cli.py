@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from . import measures
@@ -126,6 +127,47 @@ def _cmd_resonance_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from . import sweep
+
+    base: dict = {}
+    for item in args.set or []:
+        name, value = item.split("=", 1) if "=" in item else (item, "")
+        base[name.strip()] = sweep._parse_value(value.strip())
+    grids = dict(sweep.parse_grid(g) for g in args.grid or [])
+    if args.table2:
+        if "experiment" in grids or args.experiments:
+            raise ParameterError("--table2 chooses the experiments; do not also give experiments")
+        cases = [dict(c, **rest) for c in sweep.table2_cases() for rest in sweep.expand_grid(grids, base)]
+    else:
+        experiments = grids.pop("experiment", None) or args.experiments
+        if not experiments:
+            raise ParameterError("name the experiments (positional or --grid experiment=a,b) or use --table2")
+        unknown = [e for e in experiments if e not in EXPERIMENTS]
+        if unknown:
+            raise ParameterError(f"unknown experiment(s) {unknown}")
+        cases = [dict(c, experiment=e) for e in experiments for c in sweep.expand_grid(grids, base)]
+    valid = set(Parameters.names()) | set(SETTING_NAMES) | {"experiment"}
+    bad = sorted({k for c in cases for k in c if k not in valid})
+    if bad:
+        raise ParameterError(f"unknown sweep name(s) {bad}; parameters: {', '.join(Parameters.names())}; "
+                             f"scenario settings: {', '.join(SETTING_NAMES)}")
+    out = Path(args.out)
+    start = time.perf_counter()
+    rows = sweep.run_sweep(cases, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet,
+                           series=args.series, use_cache=not args.no_cache)
+    failed = [r for r in rows if r.get("error")]
+    cached = sum(bool(r.get("cached")) for r in rows)
+    print(f"{len(rows)} cases ({cached} from the cache, {len(failed)} failed) in {time.perf_counter() - start:.1f} s; "
+          f"table: {sweep.write_table(rows, out)}")
+    for r in failed:
+        print(f"  failed: {({k: v for k, v in r.items() if k in valid})}: {r['error']}")
+    if args.table2:
+        for f in sweep.table2_figures(rows, out):
+            print(f"  figure: {f}")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="elevator-sway",
                                      description="Horizontal vibration of a high-speed elevator under building sway.")
@@ -165,6 +207,22 @@ def build_parser() -> argparse.ArgumentParser:
     rm.add_argument("--modes", type=int, default=8, help="modes drawn in the frequency map (default 8)")
     rm.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     rm.set_defaults(func=_cmd_resonance_map)
+    sw = sub.add_parser("sweep", help="run a grid of cases on Dask; one table row of measures per case",
+                        description="Run every combination of the --grid values (parameters, scenario settings, "
+                                    "experiments) on a local Dask cluster (all cores) or on --scheduler, cache "
+                                    "finished cases, and write one table (Parquet with pyarrow, else CSV).")
+    sw.add_argument("experiments", nargs="*", metavar="EXPERIMENT", help="named experiments to sweep")
+    sw.add_argument("--grid", action="append", metavar="NAME=VALUES",
+                    help="NAME=start:stop:step (inclusive) or NAME=v1,v2,... (repeatable; NAME may be 'experiment')")
+    sw.add_argument("--table2", action="store_true", help="the paper's 20 Table 2 runs, with Figures 17-19")
+    sw.add_argument("--set", action="append", metavar="NAME=VALUE", help="a fixed value for every case")
+    sw.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://HOST:PORT); default: local")
+    sw.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    sw.add_argument("--out", default="out/sweep", help="output folder (default out/sweep)")
+    sw.add_argument("--series", action="store_true", help="also keep every case's time series (CSV)")
+    sw.add_argument("--no-cache", action="store_true", help="recompute cached cases")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    sw.set_defaults(func=_cmd_sweep)
     return parser
 
 

@@ -251,6 +251,15 @@ def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.nda
 
 @functools.lru_cache(maxsize=16)
 def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes) -> RailModel:
+    # one BLAS thread: the result is then bit-identical in every process, whatever its thread settings
+    # (Dask workers run single-threaded BLAS), so a sweep's numbers do not depend on where a case ran
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _build_rail_model(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes)
+
+
+def _build_rail_model(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes) -> RailModel:
     node_z = rail_mesh(H, l_span, elements_per_span)
     K, M = beam_matrices(node_z, E_rail * I_rail, rho_rail)
     zb = bracket_heights(H, l_span)

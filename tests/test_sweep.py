@@ -1,0 +1,87 @@
+"""Sweeps (sweep.py): grids, Dask equals serial bit for bit, the cache, failing cases, the CLI."""
+import json
+
+import numpy as np
+import pytest
+
+from elevator_sway import cli, sweep
+
+pytest.importorskip("dask.distributed")
+
+
+def test_grid_parsing():
+    """Ranges are inclusive, lists keep their types, and the product covers every combination."""
+    assert sweep.parse_grid("v_max=1:10:1") == ("v_max", list(range(1, 11)))
+    assert sweep.parse_grid("A_roof=0.05:0.15:0.05") == ("A_roof", [0.05, 0.1, 0.15])
+    assert sweep.parse_grid("direction=up,down") == ("direction", ["up", "down"])
+    cases = sweep.expand_grid({"v_max": [1, 2], "direction": ["up", "down"]}, {"experiment": "up-5"})
+    assert len(cases) == 4 and {"experiment": "up-5", "v_max": 2, "direction": "down"} in cases
+    assert len(sweep.table2_cases()) == 20
+    with pytest.raises(ValueError, match="start:stop:step"):
+        sweep.parse_grid("v_max=1:2")
+
+
+CASES = [{"experiment": "stationary-middle", "duration": 2.0, "A_roof": 0.05},
+         {"experiment": "up-5", "duration": 8.0, "v_max": 4.0, "a_max": 0.9, "t_total": 43.0}]
+
+
+@pytest.fixture(scope="module")
+def dask_rows(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    return sweep.run_sweep(CASES, out, workers=2, progress=False), out
+
+
+def test_dask_sweep_equals_serial_runs_bit_for_bit(dask_rows):
+    """Two cases on a local Dask cluster (2 worker processes) give exactly the serial rows."""
+    rows, _ = dask_rows
+    serial = [sweep.run_case(c) for c in CASES]
+    for a, b in zip(rows, serial):
+        assert a["error"] == "" and b["error"] == ""
+        for key, value in b.items():
+            if key in ("wall_time", "cached"):
+                continue
+            assert a[key] == value, key
+
+
+def test_rerun_reuses_the_cache(dask_rows):
+    """A second sweep into the same folder loads every case from the cache, with identical numbers."""
+    rows, out = dask_rows
+    again = sweep.run_sweep(CASES, out, workers=1, progress=False)
+    assert all(r["cached"] for r in again)
+    for a, b in zip(rows, again):
+        assert {k: v for k, v in a.items() if k != "cached"} == {k: v for k, v in b.items() if k != "cached"}
+    files = list((out / "cache").glob("*.json"))
+    assert len(files) == 2 and all(json.loads(f.read_text())["error"] == "" for f in files)
+    assert (out / "sweep.parquet").exists() or (out / "sweep.csv").exists()
+
+
+def test_a_failing_case_is_reported_and_the_rest_go_on(tmp_path):
+    """An impossible profile fails with its parameters and error; the other case runs; nothing failed is cached."""
+    cases = [{"experiment": "up-5", "t_total": 10.0, "duration": 1.0}, {"experiment": "stationary-top", "duration": 1.0}]
+    rows = [sweep.run_case(c, str(tmp_path / "cache")) for c in cases]
+    assert "ProfileError" in rows[0]["error"] and "t_j" in rows[0]["error"] and rows[0]["t_total"] == 10.0
+    assert rows[1]["error"] == "" and rows[1]["rope_y_mid_peak"] > 0
+    assert len(list((tmp_path / "cache").glob("*.json"))) == 1
+
+
+def test_sweep_cli(tmp_path, capsys):
+    """`sweep EXPERIMENT --grid ... --set ...` runs the product, writes the table, exits 1 if a case failed."""
+    rc = cli.main(["sweep", "stationary-middle", "--grid", "A_roof=0.02,0.04", "--set", "duration=1",
+                   "--workers", "1", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "2 cases (0 from the cache, 0 failed)" in out
+    rc = cli.main(["sweep", "stationary-middle", "--grid", "no_such=1,2", "--out", str(tmp_path), "--quiet"])
+    assert rc == 2
+    assert "no_such" in capsys.readouterr().err
+
+
+def test_measures_of_a_case_are_consistent():
+    """The row's peaks are those of a direct run; ride measures are in both m/s2 and milli-g."""
+    import elevator_sway as es
+
+    row = sweep.run_case({"experiment": "stationary-middle", "duration": 2.0})
+    res = es.simulate("stationary-middle", duration=2.0)
+    assert row["rope_y_mid_peak"] == float(np.abs(res["rope.y_mid"]).max())
+    assert row["gap_UL_min"] == float(res["plate.gap_UL"].min())
+    assert row["a_y_a95_pp_Wd_mg"] == pytest.approx(row["a_y_a95_pp_Wd"] / 9.80665e-3)
