@@ -85,3 +85,24 @@ def test_measures_of_a_case_are_consistent():
     assert row["rope_y_mid_peak"] == float(np.abs(res["rope.y_mid"]).max())
     assert row["gap_UL_min"] == float(res["plate.gap_UL"].min())
     assert row["a_y_a95_pp_Wd_mg"] == pytest.approx(row["a_y_a95_pp_Wd"] / 9.80665e-3)
+
+
+def test_table2_trends_from_the_sweep_table():
+    """The Table 2 sweep's own measures show the paper's trends where this model has them (test_findings explains
+    the rest): rope peak falls with v_max going up and is larger up than down; the moving contact-force peak and
+    plate penetration rise from 1 to 3 m/s going up and then level off (pinned); going down they are flat (pinned)."""
+    rows = {r["experiment"]: r for r in (sweep.run_case(c) for c in sweep.table2_cases())}
+    assert all(r["error"] == "" for r in rows.values())
+    up = [rows[f"table2-{c}-up"] for c in range(1, 11)]
+    down = [rows[f"table2-{c}-down"] for c in range(1, 11)]
+    rope_up = np.array([r["rope_y_mid_peak"] for r in up])
+    assert np.all(np.diff(rope_up) < 0.005) and rope_up[0] > 1.35 * rope_up[-1]
+    assert all(u["rope_y_mid_peak"] > d["rope_y_mid_peak"] for u, d in zip(up, down))
+    force_up = np.array([max(r[f"F_{s}_lowpass_peak_moving"] for s in ("UL", "UR", "LL", "LR")) for r in up])
+    force_down = np.array([max(r[f"F_{s}_lowpass_peak_moving"] for s in ("UL", "UR", "LL", "LR")) for r in down])
+    gap_up = np.array([min(r[f"gap_{s}_min_moving"] for s in ("UL", "UR", "LL", "LR")) for r in up])
+    assert force_up[2] > 3 * force_up[0] and force_up[3:].min() > 0.6 * force_up[3:].max()
+    assert gap_up[2] < 3 * gap_up[0] < 0
+    assert force_down.max() < 1.15 * force_down.min()
+    # ride quality is reported for every run, in both units
+    assert all(r["a_y_a95_pp_Wd_mg"] > 0 and r["a_y_max_pp_Wd"] >= r["a_y_a95_pp_Wd"] for r in up + down)
