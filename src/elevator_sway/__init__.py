@@ -15,6 +15,7 @@ See MODEL.md for the equations; one module per physical part:
 - :mod:`.solver`   compiled time stepping, breakpoint splitting, guards
 - :mod:`.experiments`, :mod:`.simulate`, :mod:`.measures`, :mod:`.cli`
 - :mod:`.linear`   linearised state-space models from the same assembly; :mod:`.resonance` maps
+- :mod:`.sweep`    Dask parameter sweeps with a cache; :mod:`.ride` ISO 8041 / ISO 18738-1 ride measures
 """
 from ._jitcache import ensure_fresh_cache
 
