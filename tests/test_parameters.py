@@ -262,5 +262,5 @@ def test_error_message_names_value_and_range():
     with pytest.raises(ParameterError) as err:
         Parameters(k_cr=-5.0)
     msg = str(err.value)
-    assert "k_cr" in msg and "-5" in msg and "N/m" in msg and "(0, 1e+11]" in msg
+    assert "k_cr" in msg and "-5" in msg and "N/m" in msg and "[1, 1e+11]" in msg
     assert isinstance(err.value, ValueError)

@@ -39,10 +39,10 @@ class Parameters:
     """
 
     # --- traction rope (MODEL.md §2, §3) ---
-    rho_rope: float = _p(1.005, "kg/m", "linear density of one rope", 0.0, 100.0, lo_open=True)
+    rho_rope: float = _p(1.005, "kg/m", "linear density of one rope", 0.01, 100.0)
     n_ropes: int = _p(4, "1", "number of ropes lumped into one equivalent rope", 1, 20)
-    E_rope: float = _p(8e10, "Pa", "rope Young's modulus (static stretch only; enters nothing lateral)", 0.0, 1e13, lo_open=True)
-    A_rope: float = _p(1e-4, "m2", "cross-section area of one rope", 0.0, 1.0, lo_open=True)
+    E_rope: float = _p(8e10, "Pa", "rope Young's modulus (static stretch only; enters nothing lateral)", 1e8, 1e13)
+    A_rope: float = _p(1e-4, "m2", "cross-section area of one rope", 1e-8, 1.0)
     c_rope: float = _p(0.13, "N.s/m2", "rope viscous damping per metre [choice: ~1 % critical at 0.27 Hz]", 0.0, 1e4)
     # --- car (MODEL.md §5) ---
     m_car: float = _p(3000.0, "kg", "car mass", 0.0, 1e5, lo_open=True)
@@ -50,18 +50,18 @@ class Parameters:
     h_T: float = _p(1.8, "m", "upper guide shoes (and rope hitch) above the car centre", 0.0, 10.0, lo_open=True)
     h_B: float = _p(1.8, "m", "lower guide shoes below the car centre", 0.0, 10.0, lo_open=True)
     # --- roller guide shoes (MODEL.md §4) ---
-    k_sr: float = _p(4e4, "N/m", "helical spring stiffness of a roller guide", 0.0, 1e9, lo_open=True)
+    k_sr: float = _p(4e4, "N/m", "helical spring stiffness of a roller guide", 1.0, 1e9)
     c_sr: float = _p(200.0, "N.s/m", "roller guide dashpot, acts while the roller touches [choice]", 0.0, 1e6)
-    k_rr: float = _p(4e5, "N/m", "elastomer tyre stiffness of a roller", 0.0, 1e10, lo_open=True)
-    k_cr: float = _p(4e7, "N/m", "retainer plate to rail contact stiffness", 0.0, 1e11, lo_open=True)
+    k_rr: float = _p(4e5, "N/m", "elastomer tyre stiffness of a roller", 1.0, 1e10)
+    k_cr: float = _p(4e7, "N/m", "retainer plate to rail contact stiffness", 1.0, 1e11)
     d0: float = _p(0.005, "m", "retainer plate clearance", 0.0, 0.1, lo_open=True)
     f0: float = _p(120.0, "N", "roller pre-tightening force", 0.0, 1e5)
     # --- guide rails and brackets (MODEL.md §6) ---
-    E_rail: float = _p(2.1e11, "Pa", "rail Young's modulus", 0.0, 1e13, lo_open=True)
-    I_rail: float = _p(1e-6, "m4", "rail second moment of area (bending in y)", 0.0, 1.0, lo_open=True)
-    rho_rail: float = _p(13.54, "kg/m", "rail mass per metre", 0.0, 1e4, lo_open=True)
+    E_rail: float = _p(2.1e11, "Pa", "rail Young's modulus", 1e8, 1e13)
+    I_rail: float = _p(1e-6, "m4", "rail second moment of area (bending in y)", 1e-10, 1.0)
+    rho_rail: float = _p(13.54, "kg/m", "rail mass per metre", 0.1, 1e4)
     l_span: float = _p(2.5, "m", "bracket spacing (rail span)", 0.1, 50.0)
-    k_b: float = _p(3e6, "N/m", "bracket stiffness", 0.0, 1e11, lo_open=True)
+    k_b: float = _p(3e6, "N/m", "bracket stiffness", 1e3, 1e11)
     zeta_rail: float = _p(0.02, "1", "modal damping ratio of every rail mode [choice]", 0.0, 1.0, hi_open=True)
     # --- building and sway (MODEL.md §1, §7) ---
     g: float = _p(9.81, "m/s2", "gravitational acceleration", 0.0, 100.0, lo_open=True)
@@ -78,14 +78,13 @@ class Parameters:
     rope_hitch_moment: bool = _p(True, "1", "include the restoring moment -T(1) h_T theta of the rope pull [choice]")
     dt: float = _p(0.0, "s", "Zhai time step; 0 = automatic: largest output_interval/k <= min(dt_cap, 0.9 stability bound)",
                    0.0, 0.05)
-    dt_cap: float = _p(6.25e-4, "s", "largest step the automatic dt may take (accuracy, shown converged)", 0.0, 0.05,
-                       lo_open=True)
+    dt_cap: float = _p(6.25e-4, "s", "largest step the automatic dt may take (accuracy, shown converged)", 1e-6, 0.05)
     zhai_psi: float = _p(0.5, "1", "Zhai parameter psi (displacement)", 0.0, 1.0)
     zhai_phi: float = _p(0.5, "1", "Zhai parameter phi (velocity); must not exceed psi", 0.0, 1.0)
     zhai_split_min: float = _p(0.1, "1", "smallest step fraction a breakpoint split may create", 0.0, 0.5)
     zhai_ratio_power: int = _p(-1, "1", "variable-step weights after a split: -1 = 1/r (default), +1 = r (MODEL.md §9)",
                                -1, 1)
-    output_interval: float = _p(0.005, "s", "spacing of the recorded output samples", 0.0, 10.0, lo_open=True)
+    output_interval: float = _p(0.005, "s", "spacing of the recorded output samples", 1e-4, 10.0)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -110,6 +109,8 @@ class Parameters:
         self._check_combinations()
 
     def _check_combinations(self) -> None:
+        if 0.0 < self.dt < 1e-6:
+            raise ParameterError(f"dt = {self.dt!r} s: must be 0 (automatic) or in [1e-06, 0.05] s")
         if self.zhai_ratio_power not in (-1, 1):
             raise ParameterError(f"zhai_ratio_power = {self.zhai_ratio_power}: must be -1 (1/r weights) or +1 "
                                  "(r weights, MODEL.md §9)")

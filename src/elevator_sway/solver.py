@@ -50,6 +50,9 @@ K_DT = 25  # step of the current block
 K_NSTEPS = 26  # full steps taken since the start (all blocks)
 CARRY_SIZE = 27
 
+MIN_STABLE_DT = 1e-6
+"""A stability bound below this [s] means parameters far outside any elevator: refused, not ground through."""
+
 ADAPT_BLOCK = 2.0
 """With dt = 0 the step is chosen afresh for every block of this many seconds (aligned to the start time),
 from the stability bound of the rope lengths that block visits [s]."""
@@ -285,6 +288,11 @@ class Solver:
         self.layout = system.layout(self.model.n_seg, self.model.n_modes)
         lo, hi = l_range if l_range is not None else (params.rope_length_min, params.rope_length_max)
         self.dt_max, self.dt_limiter = stability_bound(params, self.model, min(lo, l0), max(hi, l0))
+        if not self.dt_max >= MIN_STABLE_DT:
+            raise ParameterError(
+                f"the stability bound of these parameters is {self.dt_max:.3g} s (set by the {self.dt_limiter}), "
+                f"below {MIN_STABLE_DT:g} s: the system is too stiff to integrate in reasonable time; check "
+                "rho_rope, n_rope_segments, k_cr, the rail parameters and the rope lengths")
         if params.dt > self.dt_max:
             raise ParameterError(
                 f"dt = {params.dt:g} s exceeds the stability bound {self.dt_max:.4g} s of this run "
@@ -309,8 +317,12 @@ class Solver:
         inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0]) if inputs0 is None else np.asarray(inputs0, float)
         self._check_inputs(np.array([t0]), inp[None, :])
         phi_up, phi_low = np.empty(self.model.n_modes), np.empty(self.model.n_modes)
-        F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, system.fresh_z_cache(),
-                                       self.shoes, self.A)
+        try:
+            F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, system.fresh_z_cache(),
+                                           self.shoes, self.A)
+        except ZeroDivisionError:
+            raise ParameterError("the parameters give a degenerate system (a division by zero in the assembly); "
+                                 "check the stiffnesses, masses and lengths") from None
         self.A_prev = self.A.copy()  # one-step start (psi = phi = 0 on the first step)
         self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_T] = t0
@@ -338,9 +350,10 @@ class Solver:
         rope.rope_length_bounds_check(inp[:, 2], self.params)
         p = self.params
         a = inp[:, 4]
-        if np.any(a >= p.g):
-            i = int(np.argmax(a >= p.g))
-            raise InputError(f"drive.a = {a[i]:g} m/s2 at t = {t[i]:.6g} s: the rope goes slack for a >= g = {p.g}")
+        if np.any(np.abs(a) >= p.g):
+            i = int(np.argmax(np.abs(a) >= p.g))
+            raise InputError(f"drive.a = {a[i]:g} m/s2 at t = {t[i]:.6g} s is outside (-g, g) = (-{p.g}, {p.g}) m/s2 "
+                             "(at a >= g the rope goes slack; beyond -g no elevator drive goes)")
         v_crit = np.sqrt((p.m_car + p.rho * inp[:, 2]) * (p.g - a) / p.rho)
         if np.any(np.abs(inp[:, 3]) >= v_crit):
             i = int(np.argmax(np.abs(inp[:, 3]) >= v_crit))
@@ -352,9 +365,8 @@ class Solver:
         p = self.params
         t = np.linspace(t_from, t_to, max(2, int(round((t_to - t_from) / p.output_interval)) + 1))
         inputs = np.asarray(input_fn(t), dtype=float)
+        self._check_inputs(t, inputs)  # names a bad input before it can shape the step
         l, a = inputs[:, 2], inputs[:, 4]
-        if not (np.all(np.isfinite(l)) and np.all(np.isfinite(a))):
-            return float(self.carry[K_DT])  # the input check names the bad value when the block runs
         margin = 0.5 * p.output_interval * float(np.max(np.abs(np.diff(l)), initial=0.0)) / (t[1] - t[0])
         lo = max(p.rope_length_min, float(l.min()) - margin)
         hi = min(p.rope_length_max, float(l.max()) + margin)
@@ -408,9 +420,13 @@ class Solver:
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
             self._check_inputs(t, inputs)
             records = np.empty((n // record_every + 1, N_COLS))
-            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                           inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
-                                           p.zhai_split_min, p.zhai_ratio_power, records)
+            try:
+                status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
+                                               inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
+                                               p.zhai_split_min, p.zhai_ratio_power, records)
+            except ZeroDivisionError:
+                raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
+                                      "the state or the inputs left the model's range") from None
             self.shoes[...] = shoes
             out.append(records[:n_rec])
             if status != STATUS_OK:

@@ -346,8 +346,11 @@ def static_equilibrium(params: Parameters, model: Model, l: float) -> np.ndarray
     # left rail: Delta = w = -G F, F = f0 + k_e Delta (rollers in their linear range)
     k_e = model.k_e
     delta = np.linalg.solve(np.eye(2) + k_e * G, -G @ np.full(2, model.f0))
-    if np.any(delta <= -model.delta0):
-        raise ValueError("static_equilibrium: the preload alone lifts a roller off (rail too soft for f0)")
+    if np.any(delta < -model.delta0 - 1e-15):
+        from .parameters import ParameterError
+
+        raise ParameterError(f"f0 = {model.f0} N: the preload alone would lift a roller off its rail "
+                             "(the rail is too soft for it); lower f0 or stiffen the rail")
     F = model.f0 + k_e * delta
     eta_left = -(ph.T @ F) / model.omega2
     X[lay.rail_left] = eta_left

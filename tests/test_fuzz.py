@@ -1,0 +1,150 @@
+"""Fuzzing the library (issue 7, library part): every public parameter and every input, with NaN, +-inf, zero,
+negative, huge, tiny values and jumps. The library must raise a clear, typed error or run to a finite result.
+
+The cases and the distinct error paths hit are counted; the last test prints and checks the tally.
+"""
+from __future__ import annotations
+
+import collections
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import elevator_sway as es
+from elevator_sway import ParameterError, ProfileError
+from elevator_sway.parameters import parameter_table
+from elevator_sway.solver import DivergenceError, InputError, Solver
+
+TYPED_ERRORS = (ParameterError, ProfileError, InputError, DivergenceError)
+TALLY: collections.Counter = collections.Counter()
+ERROR_PATHS: set[str] = set()
+
+# rail parameters rebuild the rail's eigenproblem (about a second): fuzz them with fewer examples
+RAIL_FIELDS = {"E_rail", "I_rail", "rho_rail", "l_span", "k_b", "H", "n_rail_modes", "rail_elements_per_span"}
+FIELDS = [row for row in parameter_table() if row["min"] is not None]
+
+nasty = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, 1e-300, -1e-300, 1e300, -1e300, 1e12]),
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+)
+
+
+def _path(e: Exception) -> str:
+    """An error path: its type and the parameter or input it names."""
+    text = str(e)
+    name = text.split(" ", 1)[0].rstrip(":")
+    return f"{type(e).__name__}:{name}"
+
+
+def _short_run(params: es.Parameters, landing: int = 28, duration: float = 0.05) -> None:
+    """A few steps of a parked car: a finite result or a typed error."""
+    res = es.simulate("stationary-middle" if landing == 28 else "stationary-top", params, duration=duration)
+    assert np.all(np.isfinite(res.data)), "a run that returns must return finite numbers"
+
+
+def _in_range(row, value: float) -> bool:
+    lo, hi = row["min"], row["max"]
+    return math.isfinite(value) and lo <= value <= hi
+
+
+@pytest.mark.parametrize("row", [r for r in FIELDS if r["name"] not in RAIL_FIELDS], ids=lambda r: r["name"])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(value=nasty)
+def test_every_parameter_gives_a_typed_error_or_a_finite_run(row, value):
+    """Any value of any (non-rail) parameter: ParameterError naming it, another typed error, or a finite run."""
+    name = row["name"]
+    TALLY["parameter cases"] += 1
+    kind = type(row["default"])
+    try:
+        v = int(value) if kind is int and math.isfinite(value) and float(value).is_integer() else value
+        params = es.Parameters(**{name: v})
+    except ParameterError as e:
+        assert name in str(e)
+        ERROR_PATHS.add(_path(e))
+        return
+    assert _in_range(row, float(value)) or kind is bool
+    try:
+        _short_run(params)
+        TALLY["finite runs"] += 1
+    except TYPED_ERRORS as e:
+        ERROR_PATHS.add(_path(e))
+
+
+@pytest.mark.parametrize("name", sorted(RAIL_FIELDS))
+@settings(max_examples=3, deadline=None)
+@given(value=nasty)
+def test_rail_parameters_give_a_typed_error_or_a_finite_run(name, value):
+    """The rail's parameters too (fewer examples: each new value solves the rail's eigenproblem)."""
+    TALLY["parameter cases"] += 1
+    row = next(r for r in FIELDS if r["name"] == name)
+    kind = type(row["default"])
+    try:
+        v = int(value) if kind is int and math.isfinite(value) and float(value).is_integer() else value
+        params = es.Parameters(**{name: v})
+    except ParameterError as e:
+        assert name in str(e)
+        ERROR_PATHS.add(_path(e))
+        return
+    try:
+        _short_run(params)
+        TALLY["finite runs"] += 1
+    except (*TYPED_ERRORS, ValueError) as e:  # n_rail_modes beyond the mesh's DOFs is a ValueError naming it
+        assert not isinstance(e, ValueError) or isinstance(e, TYPED_ERRORS) or name in str(e) or "n_rail_modes" in str(e)
+        ERROR_PATHS.add(_path(e))
+
+
+INPUT_NAMES = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
+
+
+@settings(max_examples=60, deadline=None)
+@given(column=st.integers(0, 6), value=nasty, at=st.integers(0, 40), jump=st.booleans())
+def test_every_input_gives_a_typed_error_or_a_finite_run(column, value, at, jump):
+    """Any value of any input at any step, held or as a one-sample jump: a typed error naming it, or a finite run."""
+    TALLY["input cases"] += 1
+    p = es.Parameters()
+    l0 = p.rope_length_at_landing(28)
+    solver = Solver(p, l0, (p.rope_length_min, p.rope_length_max))
+
+    def inputs(t):
+        out = np.zeros((t.size, 7))
+        out[:, 2] = l0
+        k = np.arange(t.size)
+        mask = (k == at) if jump else (k >= at)
+        out[mask, column] = value
+        return out
+
+    try:
+        rec = solver.run(0.05, inputs)
+        assert np.all(np.isfinite(rec))
+        TALLY["finite runs"] += 1
+    except (InputError, ValueError) as e:
+        assert INPUT_NAMES[column] in str(e) or "drive.l" in str(e)
+        ERROR_PATHS.add(_path(e))
+    except DivergenceError as e:  # e.g. a 1e300 N actuator force: detected, not returned as garbage
+        ERROR_PATHS.add(_path(e))
+
+
+@settings(max_examples=40, deadline=None)
+@given(l_total=nasty, t_total=nasty, v_max=nasty, a_max=nasty)
+def test_profiles_give_a_typed_error_or_a_valid_profile(l_total, t_total, v_max, a_max):
+    """Any four profile numbers: ProfileError naming one, or a profile with non-negative stage times."""
+    TALLY["profile cases"] += 1
+    try:
+        prof = es.Profile(167.4, l_total, t_total, v_max, a_max)
+    except ProfileError as e:
+        ERROR_PATHS.add(_path(e))
+        return
+    assert min(prof.times.t_j, prof.times.t_a, prof.times.t_v) >= 0
+    l, v, a, _ = prof.evaluate(np.linspace(0, prof.t_end, 50))
+    assert np.all(np.isfinite(l)) and np.all(np.isfinite(v))
+
+
+def test_fuzz_tally():
+    """The fuzzing above ran hundreds of cases and reached many distinct, named error paths."""
+    print(f"\nfuzz: {dict(TALLY)}; {len(ERROR_PATHS)} distinct error paths: {sorted(ERROR_PATHS)}")
+    assert TALLY["parameter cases"] >= 200 and TALLY["input cases"] >= 50
+    assert TALLY["finite runs"] > 0
+    assert len(ERROR_PATHS) >= 30
