@@ -357,3 +357,40 @@ def test_console_script_refuses_an_unknown_parameter(tmp_path):
     assert "no_such_parameter" in r.stderr
     assert "Traceback" not in r.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_streamed_run_writes_the_same_csv_with_flat_memory(tmp_path):
+    """--stream writes byte for byte the CSV of an in-memory run, keeps only a thinned copy, leaves no temp file."""
+    from elevator_sway.simulate import simulate_to_csv
+
+    rc, out, err = run_main(["run", "stationary-middle", "--duration", "12", "--stream", "--out", str(tmp_path / "s"),
+                             "--quiet"])
+    assert rc == 0, err
+    assert "streamed to disk" in out
+    rc, _, err = run_main(["run", "stationary-middle", "--duration", "12", "--out", str(tmp_path / "m"), "--quiet"])
+    assert rc == 0, err
+    streamed = (tmp_path / "s" / "stationary-middle.csv").read_bytes()
+    assert streamed == (tmp_path / "m" / "stationary-middle.csv").read_bytes()
+    assert sorted(os.listdir(tmp_path / "s")) == ["stationary-middle.csv", "stationary-middle.png"]
+    thin = simulate_to_csv(tmp_path / "t.csv", "stationary-middle", duration=12, keep_rows=100)
+    assert thin.rows_written == 2401 and thin.data.shape[0] <= 2 * 100 + 2
+
+
+def test_interrupted_streamed_run_leaves_no_csv(tmp_path, monkeypatch):
+    """A streamed run that dies half-way leaves neither the final CSV nor a temp file."""
+    from elevator_sway import solver as solver_mod
+    from elevator_sway.simulate import simulate_to_csv
+
+    calls = {"n": 0}
+    original = solver_mod.Solver.run
+
+    def dying(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return original(self, *a, **k)
+
+    monkeypatch.setattr(solver_mod.Solver, "run", dying)
+    with pytest.raises(KeyboardInterrupt):
+        simulate_to_csv(tmp_path / "x.csv", "stationary-middle", duration=30)
+    assert os.listdir(tmp_path) == []

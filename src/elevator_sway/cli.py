@@ -50,10 +50,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     params = Parameters(**overrides)
     if args.duration is not None:
         settings["duration"] = args.duration
-    result = simulate(args.experiment, params, progress=not args.quiet, **settings)
     out = Path(args.out)
-    csv_path = result.save_csv(out / f"{args.experiment}.csv")
+    csv_path = out / f"{args.experiment}.csv"
     png_path = out / f"{args.experiment}.png"
+    probe = experiment_duration(args.experiment, params, settings)
+    if args.stream or probe > STREAM_ABOVE:
+        return _run_streamed(args, params, settings, csv_path, png_path)
+    result = simulate(args.experiment, params, progress=not args.quiet, **settings)
+    result.save_csv(csv_path)
     result.plot(png_path)
     pk = result.peaks()
     imp = measures.impact_measures(result)
@@ -68,6 +72,38 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"  {s:<10} {pk['shoe.F_' + s]:10.1f} {imp['shoe.F_lp_' + s]:16.1f} {pk['plate.P_' + s]:13.1f} "
               f"{imp['plate.impulse_total_' + s]:17.4f} {1e3 * pk['plate.gap_' + s]:16.3f}")
     print(f"  wrote {csv_path} and {png_path}")
+    return 0
+
+
+STREAM_ABOVE = 600.0
+"""Runs longer than this [s simulated] stream their CSV to disk piece by piece (flat memory)."""
+
+
+def experiment_duration(name: str, params: Parameters, settings: dict) -> float:
+    """Simulated time [s] of a named experiment with ``settings``."""
+    from .experiments import experiment
+
+    return experiment(name, params, **settings).duration
+
+
+def _run_streamed(args, params, settings, csv_path: Path, png_path: Path) -> int:
+    from .simulate import simulate_to_csv
+
+    result = simulate_to_csv(csv_path, args.experiment, params, progress=not args.quiet, **settings)
+    result.plot(png_path)
+    lo_hi = result.peaks_all
+    print(f"{args.experiment}: {result.scenario.description} (streamed to disk)")
+    print(f"  simulated {result.scenario.duration:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
+          f"{result.scenario.duration / result.wall_time:.0f}), {result.rows_written} rows")
+    rope = max(abs(lo_hi["rope.y_mid"][0]), abs(lo_hi["rope.y_mid"][1]))
+    acc = max(abs(lo_hi["car.a_y"][0]), abs(lo_hi["car.a_y"][1]))
+    print(f"  peak |rope midpoint| {rope:.4f} m, |car a_y| {acc:.4f} m/s2")
+    print("  shoe        F_max [N]   P_max [N]   plate impulse [N.s]   min gap [mm]")
+    for s in measures.SHOES:
+        print(f"  {s:<10} {lo_hi['shoe.F_' + s][1]:10.1f} {lo_hi['plate.P_' + s][1]:11.1f} "
+              f"{lo_hi['plate.J_' + s][1]:21.4f} {1e3 * lo_hi['plate.gap_' + s][0]:14.3f}")
+    print(f"  wrote {csv_path} and {png_path} (plot of every {max(1, result.rows_written // result.data.shape[0])}"
+          "th row)")
     return 0
 
 
@@ -182,6 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     run.add_argument("--output-interval", type=float, help="sample spacing of the CSV [s] (default 0.005)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--stream", action="store_true",
+                     help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")
     run.set_defaults(func=_cmd_run)
     ex = sub.add_parser("experiments", help="list the named experiments")
     ex.set_defaults(func=_cmd_experiments)

@@ -21,7 +21,7 @@ from .experiments import Scenario, experiment
 from .parameters import Parameters
 from .solver import COLUMNS, K_NSTEPS, UNITS, Solver
 
-__all__ = ["simulate", "Result"]
+__all__ = ["simulate", "simulate_to_csv", "Result"]
 
 
 @dataclass
@@ -43,6 +43,8 @@ class Result:
     dt_limiter: str = ""
     dt: float = float("nan")
     steps: int = 0
+    peaks_all: dict | None = None   # streamed runs: (min, max) of every column over all rows
+    rows_written: int = 0           # streamed runs: rows in the CSV
     columns: list[str] = field(default_factory=lambda: list(COLUMNS))
     units: list[str] = field(default_factory=lambda: list(UNITS))
 
@@ -105,6 +107,29 @@ class Result:
         return plot_result(self, path)
 
 
+def _prepare(scenario, params, duration, settings):
+    params = params or Parameters()
+    if isinstance(scenario, str):
+        if duration is not None:
+            settings["duration"] = duration
+        scenario = experiment(scenario, params, **settings)
+    elif settings:
+        raise TypeError("scenario settings apply to named experiments only; build the Scenario with them instead")
+    elif duration is not None:
+        scenario = Scenario(scenario.sway, scenario.drive, float(duration), scenario.actuator, scenario.name,
+                            scenario.description, scenario.feedback)
+    return scenario, params
+
+
+def _progress_bar(scenario, progress):
+    if progress is False:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=round(scenario.duration, 3), unit="s sim", delay=2.0, desc=scenario.name, leave=False,
+                disable=progress is None and not _stderr_is_tty())
+
+
 def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters | None = None, *,
              duration: float | None = None, progress: bool | None = None, **settings: Any) -> Result:
     """Run the coupled model; returns a :class:`Result` (SI units).
@@ -124,26 +149,12 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
     **settings
         Scenario settings of a named experiment (``landing``, ``v_max``, ``direction``, ...).
     """
-    params = params or Parameters()
-    if isinstance(scenario, str):
-        if duration is not None:
-            settings["duration"] = duration
-        scenario = experiment(scenario, params, **settings)
-    elif settings:
-        raise TypeError("scenario settings apply to named experiments only; build the Scenario with them instead")
-    elif duration is not None:
-        scenario = Scenario(scenario.sway, scenario.drive, float(duration), scenario.actuator, scenario.name,
-                            scenario.description, scenario.feedback)
+    scenario, params = _prepare(scenario, params, duration, settings)
     t0 = 0.0
     start = _time.perf_counter()
     inp0 = scenario.inputs(np.array([t0]))[0]
     solver = Solver(params, float(inp0[2]), scenario.l_range, t0=t0, inputs0=inp0, feedback=scenario.feedback)
-    bar = None
-    if progress is not False:
-        from tqdm import tqdm
-
-        bar = tqdm(total=round(scenario.duration, 3), unit="s sim", delay=2.0,
-                   desc=scenario.name, leave=False, disable=progress is None and not _stderr_is_tty())
+    bar = _progress_bar(scenario, progress)
     last = [t0]
 
     def tick(t: float) -> None:
@@ -159,6 +170,64 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
     data = np.vstack([solver.initial_record[None, :], rows])
     return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter, solver.dt,
                   int(solver.carry[K_NSTEPS]))
+
+
+def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "stationary-bottom",
+                    params: Parameters | None = None, *, duration: float | None = None,
+                    progress: bool | None = None, piece: float = 10.0, keep_rows: int = 20000,
+                    **settings: Any) -> Result:
+    """Run and stream the records to the CSV ``path`` piece by piece: memory stays flat for any duration.
+
+    The file is written to a temporary name and renamed when complete, so an
+    interrupted run never leaves a truncated CSV under the final name; its
+    content is byte for byte what :meth:`Result.save_csv` writes. Returns a
+    :class:`Result` holding every k-th row only (at most about ``keep_rows``,
+    for plots), with ``peaks_all`` set to the peaks over every row.
+    """
+    scenario, params = _prepare(scenario, params, duration, settings)
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    start = _time.perf_counter()
+    inp0 = scenario.inputs(np.array([0.0]))[0]
+    solver = Solver(params, float(inp0[2]), scenario.l_range, inputs0=inp0, feedback=scenario.feedback)
+    total_rows = int(round(scenario.duration / params.output_interval)) + 1
+    stride = max(1, total_rows // keep_rows)
+    kept = [solver.initial_record[None, :]]
+    high = solver.initial_record.copy()
+    low = solver.initial_record.copy()
+    bar = _progress_bar(scenario, progress)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    written = 1
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        with os.fdopen(fd, "w") as fh:
+            fh.write(",".join(COLUMNS) + "\n")
+            np.savetxt(fh, solver.initial_record[None, :], delimiter=",", fmt="%.9g")
+            while solver.time < scenario.duration - 0.5 * params.output_interval:
+                rows = solver.run(min(scenario.duration, solver.time + piece), scenario.inputs)
+                np.savetxt(fh, rows, delimiter=",", fmt="%.9g")
+                np.maximum(high, rows.max(axis=0), out=high)
+                np.minimum(low, rows.min(axis=0), out=low)
+                index = written + np.arange(rows.shape[0])
+                kept.append(rows[index % stride == 0])
+                written += rows.shape[0]
+                if bar is not None:
+                    bar.update(round(piece, 3))
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    result = Result(np.vstack(kept), params, scenario, _time.perf_counter() - start, solver.dt_max,
+                    solver.dt_limiter, solver.dt, int(solver.carry[K_NSTEPS]))
+    result.peaks_all = {name: (float(low[i]), float(high[i])) for i, name in enumerate(COLUMNS)}
+    result.rows_written = written
+    return result
 
 
 def _stderr_is_tty() -> bool:
