@@ -306,7 +306,7 @@ def test_cli_run_failing_in_save_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.setattr(np, "savetxt", _broken_savetxt)
     out = tmp_path / "o"
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.2", "--out", str(out), "--quiet"])
-    assert rc == 4 and "cannot write output" in err and "simulated" in err
+    assert rc == 4 and "file error" in err and "simulated" in err
     assert [n for n in os.listdir(out) if n.endswith((".csv", ".part"))] == []
 
 

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 from . import measures
-from .experiments import EXPERIMENTS, SETTING_NAMES
+from .experiments import EXPERIMENTS, SETTING_NAMES, experiment, tabulated_sway_from_csv
 from .parameters import ParameterError, Parameters, parameter_table
 from .profile import ProfileError
 from .simulate import simulate
@@ -53,10 +53,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     csv_path = out / f"{args.experiment}.csv"
     png_path = out / f"{args.experiment}.png"
-    probe = experiment_duration(args.experiment, params, settings)
-    if args.stream or probe > STREAM_ABOVE:
-        return _run_streamed(args, params, settings, csv_path, png_path)
-    result = simulate(args.experiment, params, progress=not args.quiet, **settings)
+    scenario = experiment(args.experiment, params, **settings)
+    if args.sway_csv:
+        scenario.sway = tabulated_sway_from_csv(args.sway_csv)
+        kept = scenario.description.split(", sine sway")[0]
+        scenario.description = f"{kept}, roof sway from {Path(args.sway_csv).name}"
+    if args.stream or scenario.duration > STREAM_ABOVE:
+        return _run_streamed(args, params, scenario, csv_path, png_path)
+    result = simulate(scenario, params, progress=not args.quiet)
     result.save_csv(csv_path)
     result.plot(png_path)
     pk = result.peaks()
@@ -79,17 +83,10 @@ STREAM_ABOVE = 600.0
 """Runs longer than this [s simulated] stream their CSV to disk piece by piece (flat memory)."""
 
 
-def experiment_duration(name: str, params: Parameters, settings: dict) -> float:
-    """Simulated time [s] of a named experiment with ``settings``."""
-    from .experiments import experiment
-
-    return experiment(name, params, **settings).duration
-
-
-def _run_streamed(args, params, settings, csv_path: Path, png_path: Path) -> int:
+def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int:
     from .simulate import simulate_to_csv
 
-    result = simulate_to_csv(csv_path, args.experiment, params, progress=not args.quiet, **settings)
+    result = simulate_to_csv(csv_path, scenario, params, progress=not args.quiet)
     result.plot(png_path)
     lo_hi = result.peaks_all
     print(f"{args.experiment}: {result.scenario.description} (streamed to disk)")
@@ -218,6 +215,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     run.add_argument("--output-interval", type=float, help="sample spacing of the CSV [s] (default 0.005)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--sway-csv", metavar="FILE",
+                     help="roof sway from a CSV with columns time [s], y_roof [m] (optional v_roof [m/s])")
     run.add_argument("--stream", action="store_true",
                      help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")
     run.set_defaults(func=_cmd_run)
@@ -276,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"elevator-sway: diverged: {e}", file=sys.stderr)
         return 3
     except OSError as e:
-        print(f"elevator-sway: cannot write output: {e}", file=sys.stderr)
+        print(f"elevator-sway: file error: {e}", file=sys.stderr)
         return 4
 
 

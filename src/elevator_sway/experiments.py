@@ -27,7 +27,7 @@ from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
 __all__ = ["Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment", "experiment_names",
-           "ExperimentSettings", "SETTING_NAMES"]
+           "ExperimentSettings", "SETTING_NAMES", "tabulated_sway_from_csv"]
 
 
 class ParkedDrive:
@@ -258,19 +258,36 @@ def experiment(name: str, params: Parameters | None = None, **settings: Any) -> 
 
 
 def tabulated_sway_from_csv(path: str) -> TabulatedSway:
-    """Read a roof-sway CSV with columns ``time`` [s] and ``y_roof`` [m] (optional ``v_roof`` [m/s])."""
+    """Read a roof-sway CSV with columns ``time`` [s] and ``y_roof`` [m] (optional ``v_roof`` [m/s]).
+
+    Plain text parsing, nothing evaluated. A malformed file is refused with the
+    line and the field named: a missing or non-numeric value, a non-finite
+    one, or times that do not increase.
+    """
     import csv
 
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
-        cols: dict[str, list[float]] = {}
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        if "time" not in header or "y_roof" not in header:
+            raise ValueError(f"{path}:1: needs columns 'time' and 'y_roof' (found {header})")
+        keys = ["time", "y_roof"] + (["v_roof"] if "v_roof" in header else [])
+        cols: dict[str, list[float]] = {k: [] for k in keys}
         for lineno, row in enumerate(reader, start=2):
-            for key in ("time", "y_roof", "v_roof"):
-                if key in row and row[key] not in (None, ""):
-                    try:
-                        cols.setdefault(key, []).append(float(row[key]))
-                    except ValueError:
-                        raise ValueError(f"{path}:{lineno}: field {key!r} = {row[key]!r} is not a number") from None
-    if "time" not in cols or "y_roof" not in cols:
-        raise ValueError(f"{path}: needs columns 'time' and 'y_roof'")
+            row = {(k or "").strip(): v for k, v in row.items()}
+            for key in keys:
+                text = row.get(key)
+                if text is None or text.strip() == "":
+                    raise ValueError(f"{path}:{lineno}: field {key!r} is missing")
+                try:
+                    value = float(text)
+                except ValueError:
+                    raise ValueError(f"{path}:{lineno}: field {key!r} = {text!r} is not a number") from None
+                if not math.isfinite(value):
+                    raise ValueError(f"{path}:{lineno}: field {key!r} = {text!r} is not finite")
+                if key == "time" and cols["time"] and value <= cols["time"][-1]:
+                    raise ValueError(f"{path}:{lineno}: field 'time' = {text!r} does not increase")
+                cols[key].append(value)
+    if len(cols["time"]) < 2:
+        raise ValueError(f"{path}: needs at least two rows of samples")
     return TabulatedSway(cols["time"], cols["y_roof"], cols.get("v_roof"))
