@@ -58,7 +58,7 @@ ADAPT_BLOCK = 2.0
 from the stability bound of the rope lengths that block visits [s]."""
 
 STATUS_OK, STATUS_NONFINITE, STATUS_GROWTH = 0, 1, 2
-# physical bounds beyond which a run has diverged, not merely shaken hard
+# physical bounds beyond which a run has diverged, not merely shaken hard (beyond what the sway carries)
 MAX_CAR_Y, MAX_THETA, MAX_ROPE_Q = 1.0, 0.5, 50.0
 
 
@@ -103,17 +103,20 @@ def _record(row, t, X, A, inp, shoes, F_rope, carry, model):
 
 
 @njit(cache=True)
-def _check(X, model):
+def _check(X, model, sway):
+    """Non-finite state, or growth beyond physical bounds. The building may carry the car and rope by up to
+    |sway| (psi <= 1), so the bounds are on the motion beyond that."""
     s = 0.0
     for i in range(X.size):
         s += X[i]
     if not np.isfinite(s):
         return STATUS_NONFINITE
     N = model.n_seg
-    if abs(X[N - 1]) > MAX_CAR_Y or abs(X[N]) > MAX_THETA:
+    carried = abs(sway)
+    if abs(X[N - 1]) > MAX_CAR_Y + carried or abs(X[N]) > MAX_THETA:
         return STATUS_GROWTH
     for i in range(N - 1):
-        if abs(X[i]) > MAX_ROPE_Q:
+        if abs(X[i]) > MAX_ROPE_Q + carried:
             return STATUS_GROWTH
     return STATUS_OK
 
@@ -184,7 +187,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
         carry[K_NSTEPS] += 1.0
         carry[K_T] = carry[K_T0] + carry[K_STEPS] * dt
         if (k + 1) % record_every == 0:
-            status = _check(X, model)
+            status = _check(X, model, inputs[k + 1, 0])
             if status != STATUS_OK:
                 break
             _record(records[n_rec], carry[K_T], X, A, inputs[k + 1], shoes, F_rope, carry, model)
