@@ -274,6 +274,9 @@ def main(argv: list[str] | None = None) -> int:
     except DivergenceError as e:
         print(f"elevator-sway: diverged: {e}", file=sys.stderr)
         return 3
+    except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
+        sys.stderr.close()
+        return 0
     except OSError as e:
         print(f"elevator-sway: file error: {e}", file=sys.stderr)
         return 4
