@@ -106,3 +106,30 @@ def test_table2_trends_from_the_sweep_table():
     assert force_down.max() < 1.15 * force_down.min()
     # ride quality is reported for every run, in both units
     assert all(r["a_y_a95_pp_Wd_mg"] > 0 and r["a_y_max_pp_Wd"] >= r["a_y_a95_pp_Wd"] for r in up + down)
+
+
+def test_killed_sweep_resumes_from_its_finished_cases(tmp_path):
+    """A sweep process killed after its first finished case: the re-run takes those from the cache and completes."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "s"
+    values = [round(0.01 * k, 2) for k in range(1, 31)]
+    args = [sys.executable, "-m", "elevator_sway.cli", "sweep", "stationary-middle", "--grid",
+            "A_roof=" + ",".join(map(str, values)), "--set", "duration=20", "--workers", "1", "--out", str(out),
+            "--quiet"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list((out / "cache").glob("*.json"))) < 2:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its Dask workers
+    proc.wait()
+    finished = len(list((out / "cache").glob("*.json")))
+    assert 2 <= finished < len(values)
+    assert not (out / "sweep.parquet").exists() and not (out / "sweep.csv").exists()  # no table that looks complete
+    rows = sweep.run_sweep(sweep.expand_grid({"A_roof": values}, {"experiment": "stationary-middle", "duration": 20}),
+                           out, workers=1, progress=False)
+    assert sum(r["cached"] for r in rows) >= finished and all(r["error"] == "" for r in rows)
