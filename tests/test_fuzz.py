@@ -45,6 +45,19 @@ def _short_run(params: es.Parameters, landing: int = 28, duration: float = 0.05)
     assert np.all(np.isfinite(res.data)), "a run that returns must return finite numbers"
 
 
+def _parameters_or_none(row, value):
+    """Parameters with ``row``'s field set to ``value``, or None after checking the error names the field."""
+    TALLY["parameter cases"] += 1
+    name = row["name"]
+    integer = type(row["default"]) is int and math.isfinite(value) and float(value).is_integer()
+    try:
+        return es.Parameters(**{name: int(value) if integer else value})
+    except ParameterError as e:
+        assert name in str(e)
+        ERROR_PATHS.add(_path(e))
+        return None
+
+
 def _in_range(row, value: float) -> bool:
     lo, hi = row["min"], row["max"]
     return math.isfinite(value) and lo <= value <= hi
@@ -55,17 +68,10 @@ def _in_range(row, value: float) -> bool:
 @given(value=nasty)
 def test_every_parameter_gives_a_typed_error_or_a_finite_run(row, value):
     """Any value of any (non-rail) parameter: ParameterError naming it, another typed error, or a finite run."""
-    name = row["name"]
-    TALLY["parameter cases"] += 1
-    kind = type(row["default"])
-    try:
-        v = int(value) if kind is int and math.isfinite(value) and float(value).is_integer() else value
-        params = es.Parameters(**{name: v})
-    except ParameterError as e:
-        assert name in str(e)
-        ERROR_PATHS.add(_path(e))
+    params = _parameters_or_none(row, value)
+    if params is None:
         return
-    assert _in_range(row, float(value)) or kind is bool
+    assert _in_range(row, float(value)) or type(row["default"]) is bool
     try:
         _short_run(params)
         TALLY["finite runs"] += 1
@@ -78,15 +84,8 @@ def test_every_parameter_gives_a_typed_error_or_a_finite_run(row, value):
 @given(value=nasty)
 def test_rail_parameters_give_a_typed_error_or_a_finite_run(name, value):
     """The rail's parameters too (fewer examples: each new value solves the rail's eigenproblem)."""
-    TALLY["parameter cases"] += 1
-    row = next(r for r in FIELDS if r["name"] == name)
-    kind = type(row["default"])
-    try:
-        v = int(value) if kind is int and math.isfinite(value) and float(value).is_integer() else value
-        params = es.Parameters(**{name: v})
-    except ParameterError as e:
-        assert name in str(e)
-        ERROR_PATHS.add(_path(e))
+    params = _parameters_or_none(next(r for r in FIELDS if r["name"] == name), value)
+    if params is None:
         return
     try:
         _short_run(params)

@@ -136,9 +136,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     Xn = np.empty(n)
     Vn = np.empty(n)
     An = np.empty(n)
-    phi_up = np.empty(model.n_modes)
-    phi_low = np.empty(model.n_modes)
-    z_cache = system.fresh_z_cache()
+    phi_up, phi_low, z_cache = system.new_scratch(model.n_modes)
     shoes_new = np.empty_like(shoes)
     inp = np.empty(inputs.shape[1])
     n_rec = 0
@@ -319,9 +317,8 @@ class Solver:
         self.shoes = np.zeros((4, len(system.SHOE_FIELDS)))
         inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0]) if inputs0 is None else np.asarray(inputs0, float)
         self._check_inputs(np.array([t0]), inp[None, :])
-        phi_up, phi_low = np.empty(self.model.n_modes), np.empty(self.model.n_modes)
         try:
-            F_rope = system.accelerations(self.X, self.V, inp, self.model, phi_up, phi_low, system.fresh_z_cache(),
+            F_rope = system.accelerations(self.X, self.V, inp, self.model, *system.new_scratch(self.model.n_modes),
                                            self.shoes, self.A)
         except ZeroDivisionError:
             raise ParameterError("the parameters give a degenerate system (a division by zero in the assembly); "

@@ -27,7 +27,8 @@ from . import car, rail, rope, shoe
 from .building import mode_shape
 from .parameters import Parameters
 
-__all__ = ["Model", "build_model", "with_feedback", "accelerations", "Layout", "INPUTS", "SHOES", "static_equilibrium", "energy",
+__all__ = ["Model", "build_model", "with_feedback", "accelerations", "new_scratch", "Layout", "INPUTS", "SHOES",
+           "static_equilibrium", "energy",
            "SHOE_FIELDS"]
 
 INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
@@ -139,6 +140,12 @@ def fresh_z_cache():
     out[0] = Z_UNSET
     out[1] = Z_UNSET
     return out
+
+
+@njit(cache=True)
+def new_scratch(n_modes):
+    """The scratch arrays :func:`accelerations` needs: (phi_up, phi_low, z_cache), for ``n_modes`` rail modes."""
+    return np.empty(n_modes), np.empty(n_modes), fresh_z_cache()
 
 
 @njit(cache=True, inline='always')
@@ -380,9 +387,8 @@ def energy(X, V, inp, model: Model) -> dict[str, float]:
     e_rail = 0.5 * np.sum(V[lay.rail_left] ** 2 + model.omega2 * X[lay.rail_left] ** 2)
     e_rail += 0.5 * np.sum(V[lay.rail_right] ** 2 + model.omega2 * X[lay.rail_right] ** 2)
     A = np.empty(lay.size)
-    phi_up, phi_low = np.empty(nm), np.empty(nm)
     shoes = np.empty((4, len(SHOE_FIELDS)))
-    accelerations(X, V, np.asarray(inp, dtype=float), model, phi_up, phi_low, fresh_z_cache(), shoes, A)
+    accelerations(X, V, np.asarray(inp, dtype=float), model, *new_scratch(nm), shoes, A)
     e_shoe = sum(shoe.shoe_potential(s[S_DELTA], s[S_FORCE], s[S_R], model.k_e, model.k_cr, model.delta0, model.d0)
                  for s in shoes)
     # cross term 1/2 F^T R F of the two shoes on each rail: pairs (UL, LL) and (UR, LR)
