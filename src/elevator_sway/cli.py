@@ -260,7 +260,29 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-cache", action="store_true", help="recompute cached cases")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
+    _add_module_command(sub, "cosim", "elevator_sway.cosim",
+                        "co-simulate an experiment with the three FMUs (fmpy master), write CSV + PNG")
+    _add_module_command(sub, "validate", "elevator_sway.validation.validate",
+                        "re-run the experiments (library and FMUs) against reference/ with tolerance funnels")
+    _add_module_command(sub, "report", "elevator_sway.validation.report",
+                        "write the validation report: one HTML page with the paper's figures and the cross-checks")
     return parser
+
+
+def _add_module_command(sub, name: str, module: str, help_text: str) -> None:
+    """A subcommand implemented in its own module: ``module.add_arguments(parser)`` and ``module.run(args) -> int``."""
+    import importlib
+
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as e:  # a part not built in this version: no such subcommand
+        if e.name != module:
+            raise
+        return
+    parser = sub.add_parser(name, help=help_text, description=getattr(mod, "DESCRIPTION", help_text),
+                            formatter_class=argparse.RawDescriptionHelpFormatter)
+    mod.add_arguments(parser)
+    parser.set_defaults(func=mod.run)
 
 
 def main(argv: list[str] | None = None) -> int:
