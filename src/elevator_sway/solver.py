@@ -440,6 +440,59 @@ class Solver:
                 on_chunk(self.time)
         return out
 
+    def communication_step(self, t_end: float, dt_limit: float, input_fn: InputFn,
+                           chunk_steps: int = 20000, check_ends_only: bool | None = False) -> np.ndarray:
+        """Advance from the current time to ``t_end`` [s] in equal steps of at most ``dt_limit`` [s].
+
+        For co-simulation: one call per communication step. The step count is
+        ceil((t_end - t) / dt_limit); ``input_fn`` maps the step times to the
+        inputs as in :meth:`run`. Returns the output row (:data:`COLUMNS`) at
+        ``t_end``. Raises :class:`InputError` or :class:`DivergenceError` as
+        :meth:`run` does; the state is then that of the last good chunk. ``check_ends_only``: check the
+        inputs at the first and last step time of each chunk only (for inputs known to be monotone in between).
+        """
+        t0 = self.time
+        span = t_end - t0
+        if not span > 0:
+            raise InputError(f"communication step to t = {t_end!r} s from t = {t0:.9g} s: the step must be > 0 s")
+        if not dt_limit > 0:
+            raise ParameterError(f"dt_limit = {dt_limit!r} s must be > 0")
+        n_total = max(1, math.ceil(span / dt_limit - 1e-9))
+        dt = span / n_total
+        self.dt = min(self.dt, dt)
+        self.carry[K_T0] = t0
+        self.carry[K_STEPS] = 0.0
+        self.carry[K_DT] = dt
+        p = self.params
+        done = 0
+        row = np.empty((1, N_COLS))
+        while done < n_total:
+            n = min(chunk_steps, n_total - done)
+            t = t0 + dt * (done + np.arange(n + 1))
+            inputs = np.ascontiguousarray(input_fn(t), dtype=float)
+            if inputs.shape != (n + 1, len(system.INPUTS)):
+                raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
+            if check_ends_only:
+                self._check_inputs(t[[0, -1]], inputs[[0, -1]])
+            elif check_ends_only is not None:
+                self._check_inputs(t, inputs)
+            try:
+                status, _, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
+                                           inputs, n, self.model, p.zhai_psi, p.zhai_phi, p.zhai_split_min,
+                                           p.zhai_ratio_power, row)
+            except ZeroDivisionError:
+                raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
+                                      "the state or the inputs left the model's range") from None
+            self.shoes[...] = shoes
+            if status != STATUS_OK:
+                what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
+                raise DivergenceError(
+                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {dt:g} s "
+                    f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
+                    "the inputs")
+            done += n
+        return row[0].copy()
+
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of the complete internal state (for checkpoints and FMU state)."""
         return {k: getattr(self, k).copy() for k in ("X", "V", "A", "A_prev", "carry", "shoes")}

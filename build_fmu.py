@@ -1,0 +1,80 @@
+"""Build the three FMUs and the SSP: ``python build_fmu.py [--out build]``.
+
+1. pythonfmu builds each adapter in ``fmu_src/`` (ElevatorRopeCarRail, BuildingSway, ElevatorDrive) with the
+   library ``src/elevator_sway`` and ``fmu_src/requirements.txt`` in its resources.
+2. modelDescription.xml is completed (units, ranges, ModelStructure, state flags):
+   :mod:`elevator_sway.fmu.model_description`.
+3. A C shim goes in front of the Linux binary (libpython for C/C++ hosts, fmi2Error on failure):
+   :mod:`elevator_sway.fmu.shim`.
+4. ``build/ssp/ElevatorInBuilding.ssp`` connects the three FMUs, with a parameter set per experiment:
+   :mod:`elevator_sway.fmu.ssp`.
+
+Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/ElevatorInBuilding.ssp``; prints what it built.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import sys
+import tempfile
+import time
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent
+FMU_SRC = ROOT / "fmu_src"
+FMUS = ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive")
+
+
+def _slave_class(name: str):
+    """Import fmu_src/<name>.py and return its slave class (the one named like the file)."""
+    sys.path.insert(0, str(FMU_SRC))
+    spec = importlib.util.spec_from_file_location(name, FMU_SRC / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return getattr(module, name)
+
+
+def build_one(name: str, out: Path) -> Path:
+    """Build, complete and wrap one FMU; returns its path."""
+    from pythonfmu.builder import FmuBuilder
+
+    from elevator_sway.fmu.model_description import complete_fmu
+    from elevator_sway.fmu.shim import wrap_binary
+    from elevator_sway.fmu.slave import FAILED_FLAG
+
+    project = [ROOT / "src" / "elevator_sway", FMU_SRC / "elevator_sway_fmu_boot.py", FMU_SRC / "requirements.txt"]
+    with tempfile.TemporaryDirectory() as tmp:
+        built = FmuBuilder.build_FMU(FMU_SRC / f"{name}.py", dest=tmp, project_files=project,
+                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        target = out / f"{name}.fmu"
+        out.mkdir(parents=True, exist_ok=True)
+        Path(built).replace(target)
+    slave = _slave_class(name)(instance_name="build")
+    failed_vr = list(slave.specs).index(FAILED_FLAG)
+    with zipfile.ZipFile(target) as z:
+        original = z.read(f"binaries/linux64/{name}.so")
+    replace = wrap_binary(name, original, failed_vr)
+    complete_fmu(target, slave.specs, replace=replace)
+    return target
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", default=str(ROOT / "build"), help="output folder (default build/)")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    from elevator_sway.fmu.ssp import write_ssp
+
+    t0 = time.perf_counter()
+    fmus = {}
+    for name in FMUS:
+        fmus[name] = build_one(name, out / "fmu")
+        print(f"built {fmus[name]} ({fmus[name].stat().st_size / 1e3:.0f} kB)")
+    ssp = write_ssp(out / "ssp" / "ElevatorInBuilding.ssp", fmus)
+    print(f"built {ssp} ({ssp.stat().st_size / 1e3:.0f} kB) in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

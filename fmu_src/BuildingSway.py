@@ -1,0 +1,64 @@
+"""BuildingSway FMU: the roof motion that excites the elevator (MODEL.md §7).
+
+A thin adapter over :class:`elevator_sway.fmu.components.BuildingComponent`: either the paper's sine
+(excitation = 1), or the building's fundamental mode (excitation = 2) as a damped oscillator driven by a
+ground acceleration ``ground.a`` (an accelerogram) and a modal wind force ``wind.F``.
+"""
+import elevator_sway_fmu_boot
+
+elevator_sway_fmu_boot.prepare()
+
+from pythonfmu import DefaultExperiment  # noqa: E402
+
+from elevator_sway.fmu.components import CUBIC_PARTICIPATION, BuildingComponent  # noqa: E402
+from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
+
+EXCITATIONS = {1: "sine", 2: "modal"}
+
+
+class BuildingSway(SafeSlave):
+    """Roof sway of a tall building: a sine, or the fundamental mode under ground motion and wind."""
+
+    author = "elevator-sway"
+    description = ("Roof sway of the building: the paper's sine Y = A_roof sin(2 pi (t - t_start) / T1), or the "
+                   "fundamental mode (period T1, damping zeta) driven by a ground acceleration and a modal wind "
+                   "force; y_roof is relative to the ground")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=120.0, step_size=0.01)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.declare("excitation", "parameter", 1, "1", "1 = the paper's sine, 2 = fundamental-mode model driven by "
+                     "ground.a and wind.F", 1, 2, kind=int)
+        self.declare("T1", "parameter", 4.0, "s", "fundamental period of the building", 0.2, 30.0)
+        self.declare("A_roof", "parameter", 0.1, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0)
+        self.declare("t_start", "parameter", 0.0, "s", "the sine starts at this time (zero before)", 0.0, 1e9)
+        self.declare("zeta", "parameter", 0.02, "1", "damping ratio of the fundamental mode (excitation = 2)",
+                     0.0, 0.99)
+        self.declare("participation", "parameter", CUBIC_PARTICIPATION, "1",
+                     "modal participation factor of the ground motion at the roof (1.591: cubic cantilever shape, "
+                     "uniform mass)", 0.0, 10.0)
+        self.declare("modal_mass", "parameter", 2.0e7, "kg", "generalised mass of the fundamental mode for the wind "
+                     "force (roof-normalised shape)", 1.0, 1e12)
+        self.declare("ground.a", "input", 0.0, "m/s2", "ground acceleration (excitation = 2; held over a step)")
+        self.declare("wind.F", "input", 0.0, "N", "modal wind force on the fundamental mode (excitation = 2)")
+        self.declare("y_roof", "output", 0.0, "m", "roof displacement relative to the ground")
+        self.declare("v_roof", "output", 0.0, "m/s", "roof velocity relative to the ground")
+        self.declare("a_roof", "output", 0.0, "m/s2", "roof acceleration relative to the ground")
+        self.component = None
+
+    def initialise(self) -> None:
+        v = self.values
+        self.component = BuildingComponent(EXCITATIONS[v["excitation"]], v["T1"], v["A_roof"], v["t_start"],
+                                           v["zeta"], v["participation"], v["modal_mass"], t0=self.time)
+        self.values.update(self.component.outputs)
+
+    def advance(self, t, h):
+        return self.component.step(t, h, self.values["ground.a"], self.values["wind.F"])
+
+    def component_state(self):
+        return self.component.get_state() if self.component is not None else {}
+
+    def restore_component_state(self, arrays):
+        if self.component is None:
+            self.initialise()
+        self.component.set_state(arrays)

@@ -1,0 +1,101 @@
+"""ElevatorRopeCarRail FMU: traction rope, car, roller guide shoes and guide rails (MODEL.md §3-§7, §9).
+
+A thin adapter: every equation lives in ``elevator_sway`` (shipped in the FMU's resources); the component is
+:class:`elevator_sway.fmu.components.ElevatorComponent`. Inputs: the roof sway (building.y_roof,
+building.v_roof), the car's motion (drive.l, drive.v, drive.a) and an active guide force and moment
+(actuator.F, actuator.M). Left at their start values, the inputs park the car at the bottom landing.
+"""
+import elevator_sway_fmu_boot
+
+elevator_sway_fmu_boot.prepare()
+
+import dataclasses  # noqa: E402
+
+from pythonfmu import DefaultExperiment  # noqa: E402
+
+from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, ElevatorComponent  # noqa: E402
+from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
+from elevator_sway.parameters import Parameters  # noqa: E402
+from elevator_sway.solver import COLUMNS, UNITS  # noqa: E402
+from elevator_sway.system import INPUTS  # noqa: E402
+
+_DEFAULTS = Parameters()
+_INPUTS = {  # name: (start, unit, description)
+    "building.y_roof": (0.0, "m", "roof sway displacement Y (the sheave moves psi(H) Y, bracket j psi(z_j) Y)"),
+    "building.v_roof": (0.0, "m/s", "roof sway velocity dY/dt (carries building.y_roof forward within a step)"),
+    "drive.l": (_DEFAULTS.rope_length_at_landing(1), "m",
+                "rope length from the sheave to the car hitch; must lie in the hoistway "
+                "[rope_length_min, rope_length_max] of the parameters (5.4 ... 167.4 m by default)"),
+    "drive.v": (0.0, "m/s", "car speed dl/dt, > 0 going down (carries drive.l forward within a step)"),
+    "drive.a": (0.0, "m/s2", "car acceleration dv/dt, |a| < g (carries drive.l and drive.v forward)"),
+    "actuator.F": (0.0, "N", "active guide force on the car at its centre, +y (held over a step)"),
+    "actuator.M": (0.0, "N.m", "active guide moment on the car, positive turning the top to +y (held over a step)"),
+}
+_OUTPUT_TEXT = {
+    "rope.y_mid": "rope lateral displacement at its midpoint", "car.y": "car centre lateral displacement",
+    "car.theta": "car rotation, positive with the top to +y", "car.a_y": "car centre lateral acceleration",
+    "rope.T_top": "rope tension at the sheave", "rope.F_car": "lateral pull of the rope on the car",
+    "solver.splits": "breakpoint splits of Zhai steps so far (lift-off and plate crossings)",
+}
+_SHOE_TEXT = {"shoe.F": "roller guide contact force of shoe {s} (compression > 0)",
+              "plate.P": "retainer plate contact force of shoe {s}",
+              "plate.gap": "retainer plate clearance of shoe {s} (0 = plate on the rail)",
+              "shoe.J": "cumulative impulse of the contact force of shoe {s}",
+              "plate.J": "cumulative impulse of the plate force of shoe {s}"}
+_SHOE_NAMES = {"UL": "upper left", "UR": "upper right", "LL": "lower left", "LR": "lower right"}
+
+
+def _output_description(name: str) -> str:
+    if name in _OUTPUT_TEXT:
+        return _OUTPUT_TEXT[name]
+    base, shoe = name.rsplit("_", 1)
+    return _SHOE_TEXT[base].format(s=f"{shoe} ({_SHOE_NAMES[shoe]})")
+
+
+class ElevatorRopeCarRail(SafeSlave):
+    """Coupled rope-car-shoe-rail model of a high-speed elevator under building sway (Zhai sub-steps)."""
+
+    author = "elevator-sway"
+    description = ("Horizontal vibration of a high-speed elevator: variable-length traction rope, rigid car, four "
+                   "roller guide shoes with pre-load, lift-off and retainer plates, two multi-span guide rails on "
+                   "elastic brackets, driven by building sway (modified Zhai method, MODEL.md §3-§9)")
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=120.0, step_size=0.01)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for f in dataclasses.fields(Parameters):
+            m = f.metadata
+            kind = bool if f.type in (bool, "bool") else int if f.type in (int, "int") else float
+            self.declare(f.name, "parameter", f.default, m["unit"], m["description"], m["min"], m["max"], kind=kind,
+                         lo_open=m["min_open"], hi_open=m["max_open"])
+        for name in INPUTS:
+            start, unit, text = _INPUTS[name]
+            self.declare(name, "input", start, unit, text)
+        units = dict(zip(COLUMNS, UNITS))
+        for name in ELEVATOR_OUTPUTS:
+            self.declare(name, "output", 0.0, units[name], _output_description(name))
+        self.declare("solver.dt", "output", 0.0, "s", "Zhai step taken in the last communication step")
+        self.component = None
+
+    def initialise(self) -> None:
+        params = Parameters(**self.parameter_values())
+        self.component = ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time)
+        self._publish(self.component.outputs)
+
+    def _publish(self, outputs) -> None:
+        for name in ELEVATOR_OUTPUTS:
+            self.values[name] = outputs[name]
+
+    def advance(self, t, h):
+        out = self.component.step(t, h, [self.values[n] for n in INPUTS])
+        result = {name: out[name] for name in ELEVATOR_OUTPUTS}
+        result["solver.dt"] = self.component.last_dt
+        return result
+
+    def component_state(self):
+        return self.component.get_state() if self.component is not None else {}
+
+    def restore_component_state(self, arrays):
+        if self.component is None:
+            self.initialise()
+        self.component.set_state(arrays)

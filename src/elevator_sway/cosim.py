@@ -1,0 +1,59 @@
+"""``elevator-sway cosim EXPERIMENT [--step S] [--out DIR]``: co-simulate with the three FMUs (fmpy master).
+
+The FMUs come from ``python build_fmu.py`` (``build/fmu``); the master is
+:func:`elevator_sway.fmu.master.cosimulate`. Writes ``OUT/<experiment>-cosim.csv`` with the columns of
+``elevator-sway run`` and a PNG of the rope midpoint, shoe force and plate gap, and prints the peaks.
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+DESCRIPTION = ("Co-simulate a named experiment with the three FMUs (BuildingSway, ElevatorDrive, "
+               "ElevatorRopeCarRail) through fmpy at a fixed communication step; write the CSV (same columns as "
+               "'elevator-sway run') and a PNG, print the peaks. Build the FMUs first: python build_fmu.py")
+
+__all__ = ["DESCRIPTION", "add_arguments", "run"]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from .experiments import EXPERIMENTS
+
+    parser.add_argument("experiment", choices=list(EXPERIMENTS), metavar="EXPERIMENT",
+                        help="experiment name (elevator-sway experiments)")
+    parser.add_argument("--step", type=float, default=0.01, help="communication step [s] (default 0.01)")
+    parser.add_argument("--out", default="out", help="output folder (default: out)")
+    parser.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
+    parser.add_argument("--output-interval", type=float, help="row spacing of the CSV [s], a multiple of --step")
+    parser.add_argument("--set", action="append", metavar="NAME=VALUE",
+                        help="override a parameter or scenario setting (repeatable); see 'elevator-sway params'")
+    parser.add_argument("--fmu-dir", help="folder of the .fmu files (default: build/fmu)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from .cli import parse_sets
+    from .fmu.master import CosimError, cosimulate
+    from .parameters import Parameters
+
+    values, settings = parse_sets(args.set or [])
+    params = Parameters(**values)
+    try:
+        res = cosimulate(args.experiment, params, duration=args.duration, step=args.step,
+                         output_interval=args.output_interval, fmu_dir=args.fmu_dir,
+                         progress=False if args.quiet else None, **settings)
+    except CosimError as e:
+        import sys
+
+        print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
+        return 3
+    out = Path(args.out)
+    csv = res.save_csv(out / f"{args.experiment}-cosim.csv")
+    png = out / f"{args.experiment}-cosim.png"
+    res.plot(png)
+    print(f"{args.experiment}: co-simulated {res.time[-1]:g} s with a {args.step:g} s communication step in "
+          f"{res.wall_time:.2f} s (real-time factor {res.real_time_factor:.0f}); smallest Zhai step {res.dt:.3g} s")
+    for name, value in res.peaks().items():
+        print(f"  {name:<24} {value:.6g}")
+    print(f"  csv: {csv}\n  png: {png}")
+    return 0

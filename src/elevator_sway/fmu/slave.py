@@ -1,0 +1,252 @@
+"""The base class of the FMU adapters in ``fmu_src/``: pythonfmu's Fmi2Slave made safe for foreign hosts.
+
+What it adds to :class:`pythonfmu.Fmi2Slave`:
+
+- **Typed variables with units and ranges.** :meth:`SafeSlave.declare` registers a variable and keeps its unit,
+  range and description in :attr:`SafeSlave.specs`; ``build_fmu.py`` writes them into modelDescription.xml
+  (pythonfmu 0.7 writes none).
+- **No exception ever reaches the host.** A Python exception inside a pythonfmu callback becomes fmi2Fatal and
+  leaves a dangling instance (later calls are a use-after-free). Every callback here catches everything, logs
+  the message with status error (category logStatusError; the host must instantiate with loggingOn), and
+  records the error: ``do_step`` then returns False, and the C shim in front of the binary (see
+  :mod:`elevator_sway.fmu.shim`) returns fmi2Error from that call and from every setter, exitInitializationMode
+  and doStep while the error stands (it reads the local variable ``fmu.failed``). fmi2Reset clears it.
+- **Values are checked where they arrive.** A parameter or input outside its range, NaN or inf, or a fixed
+  parameter set after initialisation, is refused with a message that names the variable, the value, the unit
+  and the allowed range.
+- **The whole state saves and restores.** ``fmi2GetFMUstate``/``fmi2SetFMUstate`` copy every value and the
+  component's arrays; serialisation uses numpy's npz with ``allow_pickle=False`` and a JSON header (no pickle).
+"""
+from __future__ import annotations
+
+import io
+import json
+import math
+import traceback
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+__all__ = ["SafeSlave", "VariableSpec", "FAILED_FLAG"]
+
+FAILED_FLAG = "fmu.failed"
+"""Name of the local Boolean that is true while the instance is in error (read by the C shim)."""
+
+
+@dataclass(frozen=True)
+class VariableSpec:
+    """What modelDescription.xml says about one variable (SI units; min/max None = unbounded)."""
+
+    name: str
+    kind: type  # float, int or bool
+    causality: str  # "parameter", "input", "output", "local"
+    unit: str
+    description: str
+    min: float | None = None
+    max: float | None = None
+    min_open: bool = False
+    max_open: bool = False
+
+    def range_text(self) -> str:
+        lo = "-inf" if self.min is None else f"{self.min:g}"
+        hi = "inf" if self.max is None else f"{self.max:g}"
+        return f"{'(' if self.min_open else '['}{lo}, {hi}{')' if self.max_open else ']'}"
+
+    def check(self, value: Any) -> str | None:
+        """None if ``value`` is acceptable, else the reason (names the variable, value, unit and range)."""
+        unit = "" if self.unit in ("", "1") else f" {self.unit}"
+        if self.kind is bool:
+            return None
+        if isinstance(value, float) and not math.isfinite(value):
+            return f"{self.name} = {value!r}{unit} is not finite"
+        lo_bad = self.min is not None and (value <= self.min if self.min_open else value < self.min)
+        hi_bad = self.max is not None and (value >= self.max if self.max_open else value > self.max)
+        if lo_bad or hi_bad:
+            return f"{self.name} = {value!r}{unit} is outside its range {self.range_text()}{unit}"
+        return None
+
+
+class SafeSlave(Fmi2Slave):
+    """Fmi2Slave whose callbacks never raise; subclasses declare variables and implement three hooks.
+
+    Hooks for subclasses:
+
+    - ``initialise(self)``: build the component from the parameter and input values (``self.values``);
+      called at the end of initialisation mode. Raise to refuse (the message is logged, the instance fails).
+    - ``advance(self, t, h)``: one communication step; return a dict of output values.
+    - ``component_state(self)`` / ``restore_component_state(self, arrays)``: the component's arrays.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self.values: dict[str, Any] = {}
+        self.specs: dict[str, VariableSpec] = {}
+        self.error: str | None = None
+        self.initialised = False
+        self.time = 0.0
+        self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
+                     "fmi2Error; fmi2Reset clears it)", kind=bool)
+
+    # ---- declaring variables -------------------------------------------------------------------------------
+    def declare(self, name: str, causality: str, start: Any, unit: str, description: str, lo: float | None = None,
+                hi: float | None = None, kind: type = float, lo_open: bool = False, hi_open: bool = False) -> None:
+        """Register a variable: ``causality`` parameter (fixed), input, output or local; SI ``unit``."""
+        spec = VariableSpec(name, kind, causality, unit, description, lo, hi, lo_open, hi_open)
+        self.specs[name] = spec
+        self.values[name] = kind(start)
+        cls = {float: Real, int: Integer, bool: Boolean}[kind]
+        args: dict[str, Any] = {"description": description, "getter": lambda n=name: self.values[n]}
+        if causality == "parameter":
+            args.update(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                        initial=Fmi2Initial.exact, setter=lambda v, n=name: self._set(n, v))
+        elif causality == "input":
+            args.update(causality=Fmi2Causality.input, setter=lambda v, n=name: self._set(n, v),
+                        variability=Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete)
+        elif causality == "output":
+            args.update(causality=Fmi2Causality.output, initial=Fmi2Initial.calculated,
+                        variability=Fmi2Variability.continuous if kind is float else Fmi2Variability.discrete)
+        elif causality == "local":
+            args.update(causality=Fmi2Causality.local, variability=Fmi2Variability.discrete,
+                        initial=Fmi2Initial.calculated)
+        else:
+            raise ValueError(f"causality {causality!r}")
+        self.register_variable(cls(name, **args), nested=False)
+
+    def parameter_values(self) -> dict[str, Any]:
+        """The current parameter values by name."""
+        return {n: self.values[n] for n, s in self.specs.items() if s.causality == "parameter"}
+
+    # ---- errors ------------------------------------------------------------------------------------------
+    def fail(self, message: str) -> None:
+        """Put the instance in error: log ``message`` (status error) once; later steps are refused."""
+        if self.error is None:
+            self.error = message
+            self.values[FAILED_FLAG] = True
+            self.log(message, Fmi2Status.error)
+
+    def _guard(self, what: str, fn, *args):
+        try:
+            return fn(*args)
+        except Exception as e:  # never into the host: log it and mark the instance failed
+            self.fail(f"{what}: {type(e).__name__}: {e}")
+            self.log(traceback.format_exc(), Fmi2Status.ok, "logAll")  # details for debugging only
+            return None
+
+    def _set(self, name: str, value: Any) -> None:
+        spec = self.specs[name]
+        if spec.causality == "parameter" and self.initialised:
+            self.fail(f"{name} is a fixed parameter: it cannot change after initialisation (use fmi2Reset)")
+            return
+        value = spec.kind(value)
+        reason = spec.check(value)
+        if reason is not None:
+            self.fail(reason)
+            return
+        self.values[name] = value
+
+    # ---- FMI callbacks -------------------------------------------------------------------------------------
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
+        self.time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        if self.error is not None:
+            return
+        self._guard("initialisation", self.initialise)
+        if self.error is None:
+            self.initialised = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        if self.error is not None:
+            return False
+        if not self.initialised:
+            self.fail("doStep before initialisation (call fmi2EnterInitializationMode and fmi2ExitInitializationMode)")
+            return False
+        outputs = self._guard(f"step at t = {current_time:.9g} s (h = {step_size:g} s)", self.advance,
+                              float(current_time), float(step_size))
+        if outputs is None:
+            return False
+        for name, value in outputs.items():
+            if name in self.values:
+                self.values[name] = value
+        self.time = float(current_time) + float(step_size)
+        return True
+
+    def terminate(self) -> None:
+        pass
+
+    def set_real(self, vrs, values) -> None:
+        self._guard("fmi2SetReal", super().set_real, vrs, values)
+
+    def set_integer(self, vrs, values) -> None:
+        self._guard("fmi2SetInteger", super().set_integer, vrs, values)
+
+    def set_boolean(self, vrs, values) -> None:
+        self._guard("fmi2SetBoolean", super().set_boolean, vrs, values)
+
+    def set_string(self, vrs, values) -> None:
+        self._guard("fmi2SetString", super().set_string, vrs, values)
+
+    def get_real(self, vrs):
+        out = self._guard("fmi2GetReal", super().get_real, vrs)
+        return out if out is not None else [float("nan")] * len(vrs)
+
+    def get_integer(self, vrs):
+        out = self._guard("fmi2GetInteger", super().get_integer, vrs)
+        return out if out is not None else [0] * len(vrs)
+
+    def get_boolean(self, vrs):
+        out = self._guard("fmi2GetBoolean", super().get_boolean, vrs)
+        return out if out is not None else [False] * len(vrs)
+
+    def get_string(self, vrs):
+        out = self._guard("fmi2GetString", super().get_string, vrs)
+        return out if out is not None else [""] * len(vrs)
+
+    # ---- hooks ---------------------------------------------------------------------------------------------
+    def initialise(self) -> None:  # pragma: no cover - overridden
+        pass
+
+    def advance(self, t: float, h: float) -> dict[str, Any]:  # pragma: no cover - overridden
+        return {}
+
+    def component_state(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def restore_component_state(self, arrays: dict[str, np.ndarray]) -> None:
+        pass
+
+    # ---- FMU state -----------------------------------------------------------------------------------------
+    def _get_fmu_state(self) -> dict[str, Any]:
+        meta = {"values": dict(self.values), "error": self.error, "initialised": self.initialised,
+                "time": self.time}
+        arrays = {k: np.array(v, copy=True) for k, v in (self._guard("get state", self.component_state) or {}).items()}
+        return {"meta": meta, "arrays": arrays}
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        def restore():
+            meta = state["meta"]
+            self.values = dict(meta["values"])
+            self.error = meta["error"]
+            self.initialised = bool(meta["initialised"])
+            self.time = float(meta["time"])
+            if self.initialised:
+                self.restore_component_state({k: np.array(v, copy=True) for k, v in state["arrays"].items()})
+
+        self._guard("set state", restore)
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        buf = io.BytesIO()
+        header = np.frombuffer(json.dumps(state["meta"]).encode(), dtype=np.uint8)
+        np.savez(buf, __meta__=header, **state["arrays"])
+        return buf.getvalue()
+
+    @staticmethod
+    def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
+        with np.load(io.BytesIO(bytes(data)), allow_pickle=False) as z:
+            meta = json.loads(z["__meta__"].tobytes().decode())
+            arrays = {k: z[k].copy() for k in z.files if k != "__meta__"}
+        return {"meta": meta, "arrays": arrays}
