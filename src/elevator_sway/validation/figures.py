@@ -98,7 +98,8 @@ def figure8(bottom, fe_series: dict | None = None, fe_label: str = "FE reference
     axes[1].set_xlabel("time [s]")
     for ax in axes:
         ax.legend(loc="upper right", fontsize=7)
-    return _finish(fig, axes, "Figure 8: bottom landing, this model against the FE model")
+    title = "this model against the FE model" if fe_series is not None else "this model (FE cross-check not available)"
+    return _finish(fig, axes, f"Figure 8: bottom landing, {title}")
 
 
 def figure_parked(result, number: int, where: str):

@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=float,
                         help="time limit of each cross-check and of the validation [s] (default 45 quick, 3600 full)")
     parser.add_argument("--crosscheck-duration", type=float,
-                        help="simulated time of the cross-checks [s] (default 8 quick, 120 full)")
+                        help="simulated time of the cross-checks [s] (default 8 quick; full: each one's own default)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -93,6 +93,7 @@ def _external_child(conn, module: str, function: str, kwargs: dict, log_path: st
         os.setsid()  # its own process group: a timeout ends it and anything it started, nothing else
     except OSError:
         pass
+    _die_with_parent()
     if log_path:  # C-level output (OpenSees, FMUs) goes to the part's log, not into the report's terminal
         fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         os.dup2(fd, 1)
@@ -120,6 +121,18 @@ def _external_child(conn, module: str, function: str, kwargs: dict, log_path: st
                    time.perf_counter() - start, []))
     finally:
         conn.close()
+
+
+def _die_with_parent() -> None:
+    """Linux: end this process when the report's process ends (so an interrupted report leaves nothing running)."""
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 class _ExternalJob:
@@ -182,11 +195,11 @@ def _model_runs() -> tuple[dict, list[dict]]:
 
     runs, times = {}, []
 
-    def go(key, name, params=None):
+    def go(key, name, params=None, note=""):
         start = time.perf_counter()
         r = es.simulate(name, params, progress=False)
         runs[key] = r
-        times.append({"run": key, "simulated_s": float(r.time[-1] - r.time[0]), "wall_s": r.wall_time,
+        times.append({"run": name + note, "simulated_s": float(r.time[-1] - r.time[0]), "wall_s": r.wall_time,
                       "call_s": time.perf_counter() - start, "rtf": r.real_time_factor, "dt": r.dt,
                       "steps": r.steps})
         return r
@@ -195,7 +208,7 @@ def _model_runs() -> tuple[dict, list[dict]]:
         go(where, f"stationary-{where}")
     go("up-5", "up-5")
     go("down-5", "down-5")
-    go("up-5 without sway", "up-5", es.Parameters(A_roof=0.0))
+    go("up-5 without sway", "up-5", es.Parameters(A_roof=0.0), " (A_roof = 0: no sway)")
     for case in range(1, 11):
         for d in ("up", "down"):
             go(f"table2-{case}-{d}", f"table2-{case}-{d}")
@@ -240,6 +253,9 @@ def _upper_shaft_reason(p) -> str:
             f"{1e3 * p.delta0:.1f} mm roller lift-off: in the upper shaft the rollers lift off and the retainer plates "
             "hit every cycle, so the car's position in the shaft, not the rope, sets the contact force there.")
 
+
+SEP = "\n\n"
+"""Separates the parts of a finding's reason (each part is listed once on the page)."""
 
 UNEXPECTED = "Not explained: README.md reports this finding as reproduced; a FAIL here is a regression to investigate."
 
@@ -362,7 +378,8 @@ def _findings(runs: dict, table2_rows: list[dict], fe: External | None) -> list[
                       f"(f1 = {f1['bottom']:.3f} Hz against {1 / p.T1:.3f} Hz), so the late forces are as large as the "
                       "early ones; the early lag is there but the rope's growth hides it.")
         out.append(Finding(
-            "9-11", f"Early contact forces are high (the car lags the rails) and fall as the response settles: "
+            {"bottom": "9", "middle": "10", "top": "11"}[where],
+            f"Early contact forces are high (the car lags the rails) and fall as the response settles: "
             f"{where} landing", "max |F_UL - f0| (20 Hz low-pass) for t < 20 s > 2x that for t > 60 s",
             f"early {early:.1f} N, late {late:.1f} N (ratio {early / late:.2f})", _verdict(ok), reason))
     force = {k: measures.steady_force_amplitude(r, "UL") for k, r in parked.items()}
@@ -395,7 +412,7 @@ def _findings(runs: dict, table2_rows: list[dict], fe: External | None) -> list[
         f"correlation {corr['bottom']:.3f} / {corr['middle']:.3f} / {corr['top']:.3f}; steady gap amplitude "
         f"{1e3 * gap_amp['bottom']:.2f} / {1e3 * gap_amp['middle']:.2f} / {1e3 * gap_amp['top']:.2f} mm; by gap: "
         f"{' < '.join(order_g)}", _verdict(ok),
-        "" if ok else "the roller law ties the gap to the force only while the roller touches; " + upper))
+        "" if ok else "The roller law ties the gap to the force only while the roller touches." + SEP + upper))
 
     # Fig. 13: operating profile
     up, down = runs["up-5"], runs["down-5"]
@@ -465,7 +482,7 @@ def _findings(runs: dict, table2_rows: list[dict], fe: External | None) -> list[
             f"acceleration {a3['acceleration']:.0f} N, cruise {a3['cruise']:.0f} N, deceleration "
             f"{a3['deceleration']:.0f} N", _verdict(ok), "" if ok else
             "README findings table: the stage in the upper shaft dominates (deceleration going up, acceleration "
-            "going down), for the same reason as the top landing. " + upper))
+            "going down), for the same reason as the top landing." + SEP + upper))
     still = {k: force[k] for k in landings}
     ok = all(amp[n]["cruise"] > 1.5 * max(still.values()) for n in ("up", "down"))
     out.append(Finding(
@@ -474,7 +491,7 @@ def _findings(runs: dict, table2_rows: list[dict], fe: External | None) -> list[
         f"cruise up {amp['up']['cruise']:.0f} N, down {amp['down']['cruise']:.0f} N; parked "
         f"{still['bottom']:.0f} / {still['middle']:.0f} / {still['top']:.0f} N", _verdict(ok),
         "" if ok else "parked at the top landing the rollers lift off and the plates hit every cycle, and the down "
-        "run's cruise passes the mid-shaft where the car follows the sway easily. " + upper))
+        "run's cruise passes the mid-shaft where the car follows the sway easily." + SEP + upper))
     f_param = pr.v_max / p.l_span
     freq, spec = _cruise_spectrum(up)
     band = freq > 0.3
@@ -539,7 +556,7 @@ def _findings(runs: dict, table2_rows: list[dict], fe: External | None) -> list[
                        "peak rope midpoint up > down in every Table 2 case", f"{n_up} of 10 cases", _verdict(n_up == 10),
                        "" if n_up == 10 else UNEXPECTED))
     why_speed = ("README findings table: going up they rise from 1 to 3 m/s and then level off; going down they are set "
-                 "by the start in the upper shaft and do not depend on v_max (the position effect). " + upper)
+                 "by the start in the upper shaft and do not depend on v_max (the position effect)." + SEP + upper)
     for number, key, label, unit, scale in (
             (18, "F_{}_lowpass_peak_moving", "peak contact force (20 Hz low-pass, largest of the four shoes)", "N", 1.0),
             (19, "gap_{}_min_moving", "peak plate-to-rail penetration d0 - s (largest of the four shoes)", "mm", 1e3)):
@@ -909,7 +926,8 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     timeout = timeout if timeout is not None else (45.0 if quick else 3600.0)
-    duration = crosscheck_duration if crosscheck_duration is not None else (8.0 if quick else 120.0)
+    # quick: 8 s simulated; full: each cross-check's own default duration, unless given
+    duration = crosscheck_duration if crosscheck_duration is not None else (8.0 if quick else None)
     section_times: list[dict] = []
 
     jobs = {}
@@ -917,10 +935,11 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
         logs = out / "logs"
         logs.mkdir(exist_ok=True)
         few = {"cases": ("stationary-bottom",)} if quick else {}  # quick: the paper's Figure 8 case only
-        parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck",
-                  dict(few, duration=duration)),
+        if duration is not None:
+            few["duration"] = duration
+        parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck", dict(few)),
                  ("stiff", "stiff-solver cross-check", "elevator_sway.validation.stiff", "crosscheck",
-                  dict(few, duration=duration, **({"refinements": 0} if quick else {}))),
+                  dict(few, **({"refinements": 0} if quick else {}))),
                  ("validate", "validation", "elevator_sway.validation.validate", "run_validation",
                   {"out": str(out / "validation"), "subset": "fast" if quick else "full",
                    "runners": ("library",) if quick else ("library", "fmu")}))
@@ -1012,22 +1031,36 @@ def _page(quick, found, images, extra_ride, checks, ext, run_times, section_time
          "<h1>elevator-sway: validation report</h1>",
          f"<p>Model: the coupled rope-car-shoe-rail model of Wang et al. (Buildings 2025, 15, 3608), MODEL.md; "
          f"elevator-sway {_e(es.__version__)}, commit {_e(_git_commit())}; generated {now} in @@WALL@@ s "
-         f"({'quick' if quick else 'full'} report: the paper's cases run in full; cross-checks over {duration:g} s "
-         f"simulated, each external part limited to {timeout:g} s). Table 1 parameters throughout, nothing tuned.</p>",
+         f"({'quick' if quick else 'full'} report: the paper's cases run in full; cross-checks over "
+         f"{f'{duration:g} s' if duration is not None else 'their default durations'} simulated, each external part "
+         f"limited to {timeout:g} s; machine load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at the "
+         "end). Table 1 parameters throughout, nothing tuned.</p>",
          f"<p>Findings: {_badge('PASS')} {tally['PASS']} &nbsp; {_badge('FAIL')} {tally['FAIL']} &nbsp; "
          f"{_badge('N/A')} {tally['N/A']}. Every verdict is computed from this run against the criterion shown; "
          "where the model does not reproduce a finding the reason documented in README.md / MODEL.md is given.</p>",
          "<h2 id='findings-summary'>The paper's findings</h2>"]
-    rows = [[i + 1, f.figures, f.claim, f.criterion, f.evidence, f.status, f.reason] for i, f in enumerate(found)]
+    labels: dict[str, str] = {}
+    for f in found:
+        for piece in f.reason.split(SEP) if f.reason else []:
+            labels.setdefault(piece, f"R{len(labels) + 1}")
+
+    def refs(f) -> str:
+        return ", ".join(labels[piece] for piece in f.reason.split(SEP)) if f.reason else ""
+
+    rows = [[i + 1, f.figures, f.claim, f.criterion, f.evidence, f.status, refs(f)] for i, f in enumerate(found)]
     h.append(_table(["#", "figure", "paper's finding", "criterion (computed)", "this model", "verdict",
                      "reason (when not reproduced)"], rows, "findings", verdict_col="verdict"))
+    if labels:
+        h.append("<p><b>Reasons</b> (from README.md's findings table and MODEL.md §10, with this run's numbers):</p>"
+                 "<ul id='reasons'>" + "".join(f"<li><b>{label}</b>: {_e(piece)}</li>" for piece, label in labels.items())
+                 + "</ul>")
 
     h.append("<h2 id='figures'>Figures 8-19 from this model</h2>")
     for number in PAPER_FIGURES:
         mine = [f for f in found if str(number) == f.figures or
                 ("-" in f.figures and int(f.figures.split("-")[0]) <= number <= int(f.figures.split("-")[1]))]
         box = "".join(f"<p>{_badge(f.status)} {_e(f.claim)}<br><i>{_e(f.evidence)}</i>"
-                      + (f"<br>Reason: {_e(f.reason)}" if f.status != "PASS" and f.reason else "") + "</p>"
+                      + (f"<br>Reason ({refs(f)}): {_e(f.reason.replace(SEP, ' '))}" if f.reason else "") + "</p>"
                       for f in mine) or "<p>(no finding attached to this figure)</p>"
         h.append(f"<section id='figure-{number}'><h3>Figure {number}</h3><div class='figure-row'><figure>"
                  f"{_img(images[number], 'paper-figure', f'fig-{number}', f'Figure {number}')}"
