@@ -52,6 +52,9 @@ class BuildingSway(SafeSlave):
                                            v["zeta"], v["participation"], v["modal_mass"], t0=self.time)
         self.values.update(self.component.outputs)
 
+    def preview(self):
+        self.initialise()
+
     def advance(self, t, h):
         return self.component.step(t, h, self.values["ground.a"], self.values["wind.F"])
 

@@ -52,6 +52,9 @@ class ElevatorDrive(SafeSlave):
                                         DIRECTIONS[v["direction"]], v["t_start"], t0=self.time, parked=v["parked"])
         self.values.update(self.component.outputs)
 
+    def preview(self):
+        self.initialise()
+
     def advance(self, t, h):
         return self.component.step(t, h)
 

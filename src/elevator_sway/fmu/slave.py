@@ -76,6 +76,7 @@ class SafeSlave(Fmi2Slave):
 
     - ``initialise(self)``: build the component from the parameter and input values (``self.values``);
       called at the end of initialisation mode. Raise to refuse (the message is logged, the instance fails).
+    - ``preview(self)``: optional; the outputs from the values set so far, when read in initialisation mode.
     - ``advance(self, t, h)``: one communication step; return a dict of output values.
     - ``component_state(self)`` / ``restore_component_state(self, arrays)``: the component's arrays.
     """
@@ -86,6 +87,7 @@ class SafeSlave(Fmi2Slave):
         self.specs: dict[str, VariableSpec] = {}
         self.error: str | None = None
         self.initialised = False
+        self.in_initialization = False
         self.time = 0.0
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
@@ -151,7 +153,11 @@ class SafeSlave(Fmi2Slave):
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self.time = float(start_time)
 
+    def enter_initialization_mode(self) -> None:
+        self.in_initialization = True
+
     def exit_initialization_mode(self) -> None:
+        self.in_initialization = False
         if self.error is not None:
             return
         self._guard("initialisation", self.initialise)
@@ -189,7 +195,18 @@ class SafeSlave(Fmi2Slave):
     def set_string(self, vrs, values) -> None:
         self._guard("fmi2SetString", super().set_string, vrs, values)
 
+    def _preview_outputs(self) -> None:
+        """In initialisation mode a master may read outputs before exitInitializationMode (Ecos propagates the
+        sources' outputs to the inputs there): compute them from the values set so far. A failure here is not an
+        error yet (the parameters may be half set); exitInitializationMode reports it."""
+        if self.in_initialization and self.error is None:
+            try:
+                self.preview()
+            except Exception:
+                pass
+
     def get_real(self, vrs):
+        self._preview_outputs()
         out = self._guard("fmi2GetReal", super().get_real, vrs)
         return out if out is not None else [float("nan")] * len(vrs)
 
@@ -211,6 +228,9 @@ class SafeSlave(Fmi2Slave):
 
     def advance(self, t: float, h: float) -> dict[str, Any]:  # pragma: no cover - overridden
         return {}
+
+    def preview(self) -> None:
+        """Compute the outputs from the current values during initialisation mode (default: nothing)."""
 
     def component_state(self) -> dict[str, np.ndarray]:
         return {}

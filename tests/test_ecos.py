@@ -1,0 +1,45 @@
+"""The SSP runs in Ecos, an independent C++ co-simulation master, and agrees with the fmpy master."""
+from __future__ import annotations
+
+import zipfile
+
+import numpy as np
+import pytest
+
+from elevator_sway.experiments import experiment_names
+from elevator_sway.fmu.master import cosimulate
+from elevator_sway.fmu.ssp import experiment_parameters, read_parameter_set
+
+pytest.importorskip("ecospy")
+
+
+def test_ssp_has_the_system_and_a_parameter_set_per_experiment(built):
+    ssp = built / "ssp" / "ElevatorInBuilding.ssp"
+    with zipfile.ZipFile(ssp) as z:
+        names = set(z.namelist())
+        assert {"SystemStructure.ssd", "resources/ElevatorRopeCarRail.fmu", "resources/BuildingSway.fmu",
+                "resources/ElevatorDrive.fmu"} <= names
+        for exp in experiment_names():
+            want = experiment_parameters(exp)
+            for comp in ("elevator", "building", "drive"):
+                set_name, values = read_parameter_set(z.read(f"ssv/{comp}/{exp}.ssv"), exp)
+                assert set_name == exp
+                assert values == pytest.approx(want[comp])
+
+
+@pytest.mark.parametrize("name", ["stationary-middle", "up-5"])
+def test_ecos_runs_the_ssp_like_the_fmpy_master(built, tmp_path, name):
+    from elevator_sway.fmu.ecos import run_ecos
+
+    duration = 3.0 if name.startswith("stationary") else 8.0  # up-5 starts moving at t = 5 s
+    out = run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", name, duration, 0.01, tmp_path)
+    ref = cosimulate(name, duration=duration, fmu_dir=built / "fmu", progress=False)
+    t = out["time"]
+    assert t[-1] == pytest.approx(duration)
+    assert np.allclose(t, ref.time, atol=1e-9)
+    assert np.ptp(out["elevator::drive.l"]) > (1.0 if name == "up-5" else -1.0)  # the car does move in up-5
+    # Ecos prints 6 decimals; both masters are Jacobi with the same order, so the rest is the same arithmetic
+    for col, tol in (("rope.y_mid", 2e-6), ("car.y", 2e-6), ("shoe.F_UL", 2e-5), ("shoe.F_LL", 2e-5),
+                     ("plate.gap_UL", 2e-6)):
+        assert np.allclose(out[f"elevator::{col}"], ref[col], rtol=1e-6, atol=tol), col
+    assert np.abs(ref["rope.y_mid"]).max() > 1e-4  # something happened
