@@ -20,9 +20,11 @@ from elevator_sway.solver import COLUMNS, UNITS  # noqa: E402
 from elevator_sway.system import INPUTS  # noqa: E402
 
 _DEFAULTS = Parameters()
-_INPUTS = {  # name: (start, unit, description)
-    "building.y_roof": (0.0, "m", "roof sway displacement Y (the sheave moves psi(H) Y, bracket j psi(z_j) Y)"),
-    "building.v_roof": (0.0, "m/s", "roof sway velocity dY/dt (carries building.y_roof forward within a step)"),
+_INPUTS = {  # name: (start, unit, description[, min, max])
+    "building.y_roof": (0.0, "m", "roof sway displacement Y (the sheave moves psi(H) Y, bracket j psi(z_j) Y); "
+                        "beyond 10 m no building sways", -10.0, 10.0),
+    "building.v_roof": (0.0, "m/s", "roof sway velocity dY/dt (carries building.y_roof forward within a step)",
+                        -50.0, 50.0),
     "drive.l": (_DEFAULTS.rope_length_at_landing(1), "m",
                 "rope length from the sheave to the car hitch; must lie in the hoistway "
                 "[rope_length_min, rope_length_max] of the parameters (5.4 ... 167.4 m by default)"),
@@ -69,8 +71,8 @@ class ElevatorRopeCarRail(SafeSlave):
             self.declare(f.name, "parameter", f.default, m["unit"], m["description"], m["min"], m["max"], kind=kind,
                          lo_open=m["min_open"], hi_open=m["max_open"])
         for name in INPUTS:
-            start, unit, text = _INPUTS[name]
-            self.declare(name, "input", start, unit, text)
+            start, unit, text, *bounds = _INPUTS[name]
+            self.declare(name, "input", start, unit, text, *bounds)
         units = dict(zip(COLUMNS, UNITS))
         for name in ELEVATOR_OUTPUTS:
             self.declare(name, "output", 0.0, units[name], _output_description(name))

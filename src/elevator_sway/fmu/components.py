@@ -63,6 +63,8 @@ class ElevatorComponent:
         # the stability bound is checked step by step for the rope lengths each step visits
         self.solver = Solver(params.replace(dt=0.0), float(u[_L]), l_range=(u[_L], u[_L]), t0=t0, inputs0=u)
         self._dt_cache: dict[tuple[float, float, float], float] = {}
+        self._l_bounds = (params.rope_length_min, params.rope_length_max)
+        self._rho, self._m_car = params.rho, params.m_car
         self.reached = u.copy()  # input values at the current time, as the component used them
         self.outputs = dict(zip(COLUMNS, self.solver.initial_record.tolist()))
         self._dt_limit(u[_L], u[_L], min(u[_A], 0.0))  # a fixed dt too large for the start is refused here
@@ -81,8 +83,8 @@ class ElevatorComponent:
         The range is widened to a 0.5 m grid so that a parked or slowly moving car reuses the bound.
         """
         p = self.params
-        lo = max(p.rope_length_min, math.floor(min(l_from, l_to) / _L_GRID) * _L_GRID)
-        hi = min(p.rope_length_max, math.ceil(max(l_from, l_to) / _L_GRID) * _L_GRID)
+        lo = max(self._l_bounds[0], math.floor(min(l_from, l_to) / _L_GRID) * _L_GRID)
+        hi = min(self._l_bounds[1], math.ceil(max(l_from, l_to) / _L_GRID) * _L_GRID)
         a_min = min(a_min, -A_MAX_LIMIT)
         key = (lo, hi, a_min)
         cached = self._dt_cache.get(key)
@@ -106,14 +108,18 @@ class ElevatorComponent:
         """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take."""
         p = self.params
         u = [float(x) for x in u]
-        for name, value in zip(INPUTS, u):
-            if not math.isfinite(value):
-                raise InputError(f"{name} = {value!r} is not finite")
-        if not p.rope_length_min - 1e-9 <= u[_L] <= p.rope_length_max + 1e-9:
+        if not math.isfinite(sum(u)):
+            for name, value in zip(INPUTS, u):
+                if not math.isfinite(value):
+                    raise InputError(f"{name} = {value!r} is not finite")
+        l_lo, l_hi = self._l_bounds
+        if not l_lo - 1e-9 <= u[_L] <= l_hi + 1e-9:
             raise InputError(f"drive.l = {u[_L]!r} m is outside the hoistway: the rope length must lie in "
-                             f"[{p.rope_length_min:g}, {p.rope_length_max:g}] m (top landing to bottom landing)")
+                             f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
         if not abs(u[_A]) < p.g:
             raise InputError(f"drive.a = {u[_A]!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
+        if u[_V] * u[_V] * self._rho < (self._m_car + self._rho * u[_L]) * (p.g - u[_A]):
+            return
         v_crit = math.sqrt((p.m_car + p.rho * u[_L]) * (p.g - u[_A]) / p.rho)
         if not abs(u[_V]) < v_crit:
             raise InputError(f"drive.v = {u[_V]!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
@@ -127,7 +133,7 @@ class ElevatorComponent:
         :class:`~elevator_sway.solver.DivergenceError`.
         """
         u = np.asarray(inputs, dtype=float).reshape(7)
-        solver, p = self.solver, self.params
+        solver = self.solver
         if not (math.isfinite(h) and h > 0):
             raise InputError(f"communication step size = {h!r} s must be > 0")
         if abs(t - solver.time) > 1e-9 * max(1.0, abs(t)):
@@ -140,7 +146,7 @@ class ElevatorComponent:
         c0 = u + offset
         c1 = np.array([u[_VY], 0.0, u[_V], u[_A], 0.0, 0.0, 0.0]) - offset / h
         c2 = np.array([0.0, 0.0, 0.5 * u[_A], 0.0, 0.0, 0.0, 0.0])
-        l_lo, l_hi = p.rope_length_min, p.rope_length_max
+        l_lo, l_hi = self._l_bounds
 
         def input_fn(times: np.ndarray) -> np.ndarray:
             tau = (times - t)[:, None]

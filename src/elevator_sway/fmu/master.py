@@ -11,8 +11,11 @@ as Ecos is), and records the same columns as ``elevator-sway run``.
 from __future__ import annotations
 
 import ctypes
+import io
 import math
+import os
 import shutil
+import tempfile
 import time as _time
 from pathlib import Path
 from typing import Any
@@ -22,11 +25,11 @@ import numpy as np
 from ..experiments import experiment
 from ..parameters import Parameters
 from ..simulate import Result
-from ..solver import COLUMNS, UNITS
+from ..solver import COLUMNS
 from .components import ELEVATOR_OUTPUTS
 from .ssp import COMPONENTS, CONNECTIONS, experiment_parameters
 
-__all__ = ["FMUInstance", "CosimError", "cosimulate", "default_fmu_dir"]
+__all__ = ["FMUInstance", "Cosimulation", "CosimError", "cosimulate", "cosimulate_to_csv", "default_fmu_dir"]
 
 _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
@@ -202,6 +205,147 @@ class FMUInstance:
         self.free()
 
 
+class Cosimulation:
+    """The three FMUs of a named experiment, connected and initialised, advanced step by step.
+
+    Parameters as :func:`cosimulate`. :meth:`advance` steps and returns the recorded rows;
+    :meth:`checkpoint` serialises the three FMUs' states (fmi2SerializeFMUstate) and the master's own, and
+    :meth:`restore` continues from such a checkpoint, also in a new Cosimulation of the same experiment.
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self, scenario: str = "stationary-bottom", params: Parameters | None = None, *,
+                 step: float = 0.01, fmu_dir: str | Path | None = None, **settings: Any) -> None:
+        self.params = params or Parameters()
+        self.scenario = experiment(scenario, self.params, **settings)
+        self.name = scenario
+        values = experiment_parameters(scenario, self.params, **settings)
+        if not (math.isfinite(step) and step > 0):
+            raise ValueError(f"step = {step!r} s must be > 0")
+        self.step = float(step)
+        folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+        self.instances: dict[str, FMUInstance] = {}
+        try:
+            for comp in ("building", "drive", "elevator"):
+                self.instances[comp] = FMUInstance(folder / f"{COMPONENTS[comp]}.fmu", comp)
+            building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
+            building.initialise(0.0, values["building"])
+            drive.initialise(0.0, values["drive"])
+            self._read_building = building.reader(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
+            self._read_drive = drive.reader(tuple(o for a, o, *_ in CONNECTIONS if a == "drive"))
+            dst = tuple(i for *_, i, _u in CONNECTIONS)
+            self.u = self._sources()  # the elevator starts where the sources are
+            start_inputs = dict(values["elevator"])
+            start_inputs.update(zip(dst, self.u.tolist()))
+            elevator.initialise(0.0, start_inputs)
+            self._write_elevator = elevator.writer(dst)
+            self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS))
+            self._read_dt = elevator.reader(("solver.dt",))
+        except BaseException:
+            self.close()
+            raise
+        col = {c: i for i, c in enumerate(COLUMNS)}
+        self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
+        self._in_idx = [col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]]
+        self.k = 0  # communication steps taken
+        self.dt_min = math.inf
+        self.initial_row = self._row(0.0)
+
+    @property
+    def time(self) -> float:
+        """Current time [s]."""
+        return self.k * self.step
+
+    def _sources(self) -> np.ndarray:
+        return np.concatenate([self._read_building(), self._read_drive()])
+
+    def _row(self, t: float) -> np.ndarray:
+        row = np.empty(len(COLUMNS))
+        row[0] = t
+        row[self._out_idx] = self._read_elevator()
+        row[self._in_idx] = self.u[[0, 2, 3, 4]]
+        return row
+
+    def advance(self, n_steps: int, every: int = 1) -> np.ndarray:
+        """Take ``n_steps`` communication steps; returns the rows (:data:`COLUMNS`) of every ``every``-th step."""
+        building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
+        rows = []
+        h = self.step
+        for _ in range(n_steps):
+            t = self.k * h
+            self._write_elevator(self.u)
+            building.do_step(t, h)
+            drive.do_step(t, h)
+            elevator.do_step(t, h)
+            self.k += 1
+            self.u = self._sources()
+            self.dt_min = min(self.dt_min, float(self._read_dt()[0]))
+            if self.k % every == 0:
+                rows.append(self._row(self.k * h))
+        return np.array(rows).reshape(-1, len(COLUMNS))
+
+    def checkpoint(self) -> bytes:
+        """The whole co-simulation state as bytes (an npz archive: the FMUs' serialised states and the master's)."""
+        arrays = {"master": np.array([self.k, self.step, self.dt_min]), "u": self.u.copy()}
+        for comp, inst in self.instances.items():
+            state = inst.call("getFMUstate", inst.fmu.getFMUstate)
+            try:
+                data = inst.call("serializeFMUstate", inst.fmu.serializeFMUstate, state)
+                arrays[comp] = np.frombuffer(data, dtype=np.uint8)
+            finally:
+                inst.fmu.freeFMUstate(state)
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        return buf.getvalue()
+
+    def restore(self, blob: bytes) -> None:
+        """Continue from a :meth:`checkpoint` of a co-simulation of the same experiment and parameters."""
+        with np.load(io.BytesIO(blob), allow_pickle=False) as z:
+            k, step, dt_min = z["master"]
+            if step != self.step:
+                raise CosimError(f"checkpoint has communication step {step} s, this co-simulation {self.step} s")
+            for comp, inst in self.instances.items():
+                data = z[comp].tobytes()
+                state = inst.call("deSerializeFMUstate", inst.fmu.deSerializeFMUstate, data)
+                try:
+                    inst.call("setFMUstate", inst.fmu.setFMUstate, state)
+                finally:
+                    inst.fmu.freeFMUstate(state)
+            self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
+
+    def close(self) -> None:
+        """Free the three FMU instances (safe to call twice)."""
+        for inst in self.instances.values():
+            inst.free()
+
+    def __enter__(self) -> Cosimulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _steps(sc, step: float, output_interval: float | None) -> tuple[int, int]:
+    every = 1 if output_interval is None else max(1, int(round(output_interval / step)))
+    if output_interval is not None and abs(every * step - output_interval) > 1e-9 * output_interval:
+        raise ValueError(f"output_interval = {output_interval} s must be a multiple of step = {step} s")
+    n_steps = int(round(sc.duration / step))
+    if n_steps < 1:
+        raise ValueError(f"duration {sc.duration} s is shorter than one step {step} s")
+    return n_steps, every
+
+
+def _bar(name: str, total: int, progress: bool | None):
+    if progress is False:
+        return None
+    from tqdm import tqdm
+
+    from ..simulate import _stderr_is_tty
+
+    return tqdm(total=total, unit="step", delay=2.0, desc=f"cosim {name}", leave=False,
+                disable=progress is None and not _stderr_is_tty())
+
+
 def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = None, *, duration: float | None = None,
                step: float = 0.01, output_interval: float | None = None, fmu_dir: str | Path | None = None,
                progress: bool | None = None, **settings: Any) -> Result:
@@ -228,80 +372,74 @@ def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = 
     ``dt`` (the smallest Zhai step the elevator FMU took [s]). Raises :class:`CosimError` with the FMU's
     message when an FMU refuses a value or a step.
     """
-    params = params or Parameters()
     if duration is not None:
         settings["duration"] = duration
-    sc = experiment(scenario, params, **settings)
-    values = experiment_parameters(scenario, params, **settings)
-    if not (math.isfinite(step) and step > 0):
-        raise ValueError(f"step = {step!r} s must be > 0")
-    every = 1 if output_interval is None else max(1, int(round(output_interval / step)))
-    if output_interval is not None and abs(every * step - output_interval) > 1e-9 * output_interval:
-        raise ValueError(f"output_interval = {output_interval} s must be a multiple of step = {step} s")
-    n_steps = int(round(sc.duration / step))
-    if n_steps < 1:
-        raise ValueError(f"duration {sc.duration} s is shorter than one step {step} s")
-    folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     start = _time.perf_counter()
-    instances: dict[str, FMUInstance] = {}
-    bar = None
-    try:
-        for comp in ("building", "drive", "elevator"):
-            instances[comp] = FMUInstance(folder / f"{COMPONENTS[comp]}.fmu", comp)
-        building, drive, elevator = instances["building"], instances["drive"], instances["elevator"]
-        building.initialise(0.0, values["building"])
-        drive.initialise(0.0, values["drive"])
-        src = {"building": tuple(o for a, o, *_ in CONNECTIONS if a == "building"),
-               "drive": tuple(o for a, o, *_ in CONNECTIONS if a == "drive")}
-        dst = tuple(i for *_, i, _u in CONNECTIONS)
-        read_building, read_drive = building.reader(src["building"]), drive.reader(src["drive"])
-        # the elevator starts where the sources are
-        first = np.concatenate([read_building(), read_drive()])
-        start_inputs = dict(values["elevator"])
-        start_inputs.update(zip(dst, first.tolist()))
-        elevator.initialise(0.0, start_inputs)
-        write_elevator = elevator.writer(dst)
-        read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS))
-        read_dt = elevator.reader(("solver.dt",))
-        col = {c: i for i, c in enumerate(COLUMNS)}
-        out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
-        data = np.empty((n_steps // every + 1, len(COLUMNS)))
+    with Cosimulation(scenario, params, step=step, fmu_dir=fmu_dir, **settings) as cs:
+        n_steps, every = _steps(cs.scenario, cs.step, output_interval)
+        bar = _bar(scenario, n_steps, progress)
+        pieces = [cs.initial_row[None, :]]
+        try:
+            while cs.k < n_steps:
+                n = min(1000, n_steps - cs.k)
+                pieces.append(cs.advance(n, every))
+                if bar is not None:
+                    bar.update(n)
+        finally:
+            if bar is not None:
+                bar.close()
+    return Result(np.vstack(pieces), cs.params, cs.scenario, _time.perf_counter() - start, dt=cs.dt_min,
+                  steps=n_steps)
 
-        def record(row: int, t: float, u: np.ndarray) -> None:
-            data[row, 0] = t
-            data[row, out_idx] = read_elevator()
-            data[row, col["drive.l"]], data[row, col["drive.v"]] = u[2], u[3]
-            data[row, col["drive.a"]], data[row, col["building.y_roof"]] = u[4], u[0]
 
-        u = first
-        record(0, 0.0, u)
-        if progress is not False:
-            from tqdm import tqdm
+def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-bottom", params: Parameters | None = None,
+                      *, duration: float | None = None, step: float = 0.01, output_interval: float | None = None,
+                      fmu_dir: str | Path | None = None, progress: bool | None = None, keep_rows: int = 20000,
+                      **settings: Any) -> Result:
+    """:func:`cosimulate`, streaming the rows to the CSV ``path`` piece by piece (memory stays flat).
 
-            from ..simulate import _stderr_is_tty
-
-            bar = tqdm(total=n_steps, unit="step", delay=2.0, desc=f"cosim {scenario}", leave=False,
-                       disable=progress is None and not _stderr_is_tty())
-        dt_min = math.inf
-        row = 1
-        for k in range(n_steps):
-            t = k * step
-            write_elevator(u)
-            building.do_step(t, step)
-            drive.do_step(t, step)
-            elevator.do_step(t, step)
-            u = np.concatenate([read_building(), read_drive()])
-            dt_min = min(dt_min, float(read_dt()[0]))
-            if (k + 1) % every == 0:
-                record(row, (k + 1) * step, u)
-                row += 1
-            if bar is not None and k % 100 == 99:
-                bar.update(100)
-    finally:
-        if bar is not None:
-            bar.close()
-        for inst in instances.values():
-            inst.free()
-    res = Result(data[:row], params, sc, _time.perf_counter() - start, dt=dt_min, steps=n_steps)
-    res.columns, res.units = list(COLUMNS), list(UNITS)
+    Written to a temporary name and renamed when complete (an interrupted run leaves no CSV that looks
+    complete), in the format of :meth:`Result.save_csv`. Returns a Result of every k-th row (about
+    ``keep_rows``, for plots) with ``peaks_all`` over all rows and ``rows_written``.
+    """
+    if duration is not None:
+        settings["duration"] = duration
+    start = _time.perf_counter()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with Cosimulation(scenario, params, step=step, fmu_dir=fmu_dir, **settings) as cs:
+        n_steps, every = _steps(cs.scenario, cs.step, output_interval)
+        stride = max(1, (n_steps // every + 1) // keep_rows)
+        kept = [cs.initial_row[None, :]]
+        high, low = cs.initial_row.copy(), cs.initial_row.copy()
+        written = 1
+        bar = _bar(scenario, n_steps, progress)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(",".join(COLUMNS) + "\n")
+                np.savetxt(fh, cs.initial_row[None, :], delimiter=",", fmt="%.9g")
+                while cs.k < n_steps:
+                    n = min(1000 * every, n_steps - cs.k)
+                    rows = cs.advance(n, every)
+                    np.savetxt(fh, rows, delimiter=",", fmt="%.9g")
+                    if rows.size:
+                        np.maximum(high, rows.max(axis=0), out=high)
+                        np.minimum(low, rows.min(axis=0), out=low)
+                        kept.append(rows[(written + np.arange(rows.shape[0])) % stride == 0])
+                    written += rows.shape[0]
+                    if bar is not None:
+                        bar.update(n)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, path)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
+    res = Result(np.vstack(kept), cs.params, cs.scenario, _time.perf_counter() - start, dt=cs.dt_min, steps=n_steps)
+    res.peaks_all = {name: (float(low[i]), float(high[i])) for i, name in enumerate(COLUMNS)}
+    res.rows_written = written
     return res
