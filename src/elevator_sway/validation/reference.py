@@ -33,9 +33,16 @@ MODEL.md §9 for the impacts):
   of the impacts is caught by the two kinds above.
 
 Each has an absolute floor by unit (for signals that stay at zero) and a time
-tolerance of 1 ms. The FMU funnels are provisional: the larger of a wider
-default per kind and twice the reference's own step sensitivity (the same run
-with half its step), to be set from the first measured FMU runs. Where
+tolerance of 1 ms. The FMU runs take another step (the co-simulation's
+communication step sets the FMU's Zhai step) and couple the FMUs once per
+step, so their funnels are wider: the larger of a default per kind and
+:data:`FMU_SENSITIVITY_FACTOR` times the reference's own step sensitivity (the
+same run with half its step). Measured on the first FMU build over the eleven
+cases: the FMU's difference from the reference stays within 2.25 times that
+sensitivity for every signal (median 0.5-1), hence the factor 3. Their time
+tolerance is one communication step: the fixed-step master hands each FMU the
+others' outputs of the step before (rope.T_top follows drive.a a step late in
+the sharp jerk stages of case 10). Where
 that sensitivity exceeds :data:`FMU_CHAOTIC` of the range, the car rattles
 between its rails (the operating runs near the top): the time series of a run
 with other numerics cannot follow the reference there, a funnel would say
@@ -90,22 +97,26 @@ _ATOL_T = 1e-3
 _FLOOR = {"m": 1e-6, "rad": 1e-7, "m/s": 1e-5, "m/s2": 1e-4, "N": 0.1, "N.s": 0.01}
 _KIND_RTOL = {"smooth": 2e-3, "impulse": 2e-3, "low-passed": 5e-3, "raw-impact": 5e-2}
 _KIND_RTOL_FMU = {"smooth": 1e-2, "impulse": 1e-2, "low-passed": 2e-2, "raw-impact": 2.5e-1}
+FMU_SENSITIVITY_FACTOR = 3.0
+"""FMU funnel half-width over the reference's step sensitivity (measured FMU difference: at most 2.25 times it)."""
 FMU_CHAOTIC = 0.25
 """Step sensitivity (part of the range) above which a signal is not compared for the FMU runner."""
 _RAW_IMPACT = ("shoe.F_", "plate.P_", "car.a_y")
 
 _SHOWS = {
-    "stationary-bottom": "Car parked at the bottom landing (rope 167.4 m), whose rope fundamental lies near the building "
-                         "frequency: the rope resonates and its midpoint amplitude grows over the 120 s; the steady "
-                         "contact forces follow the rope amplitude (MODEL.md §10, first finding).",
-    "stationary-middle": "Car parked at landing 28 (rope 86.4 m): the rope is detuned from the building and moves far "
-                         "less than at the bottom; the car follows the rails through the rollers.",
+    "stationary-bottom": "Car parked at the bottom landing (rope 167.4 m), where the rope's fundamental lies near the "
+                         "building frequency: the case for the rope resonance at rest (MODEL.md §10). The rope midpoint "
+                         "swings several times the 0.1 m roof sway, with a beat; the table gives how often the upper "
+                         "retainer plates still touch.",
+    "stationary-middle": "Car parked at landing 28 (rope 86.4 m): the rope is detuned from the building and its midpoint "
+                         "moves far less than at the bottom landing; the car follows the rails through the rollers.",
     "stationary-top": "Car parked at landing 55 (rope 5.4 m): the car has to move about 5 mm relative to its rails to "
                       "follow the sway, beyond the 3.3 mm roller lift-off, so the shoes lift off and the retainer plates "
                       "strike every cycle (MODEL.md §10 (1)); the raw impact peaks do not converge, their impulses do.",
     "up-5": "Table 2 case 5 upward (5 m/s, 1 m/s2, 36 s, landing 1 to 51) with 5 s at rest before and after: the "
-            "contact force at constant speed and its v / l_r = 2 Hz component; the upper shaft brings plate impacts.",
-    "down-5": "Table 2 case 5 downward (landing 51 to 1): the same profile the other way; compared with up-5 it shows "
+            "contact force at constant speed and its v / l_r = 2 Hz component. Near the top of the shaft the car "
+            "rattles between its rails (plate impacts); there the time series depends on the step (dt_sensitivity).",
+    "down-5": "Table 2 case 5 downward (landing 51 to 1): the same profile the other way; against up-5 it shows "
               "the effect of the travel direction on the rope.",
 }
 for _case, (_v, _a, _t) in {1: (1.0, 0.6, 152), 5: (5.0, 1.0, 36), 10: (10.0, 1.5, 22)}.items():
@@ -355,8 +366,9 @@ def _funnel_entries(result, fine_step_result) -> dict[str, dict[str, Any]]:
         else:
             sens = _relative_difference(result[signal], fine_step_result[signal])
         floor = _FLOOR[unit]
-        fmu = {"atol_y": floor, "rtol_y": round(max(_KIND_RTOL_FMU[kind], 2 * sens), 4), "atol_t": _ATOL_T,
-               "provisional": True}
+        fmu = {"atol_y": floor, "rtol_y": round(max(_KIND_RTOL_FMU[kind], FMU_SENSITIVITY_FACTOR * sens), 4),
+               "atol_t": FMU_STEP, "basis": f"max(kind default, {FMU_SENSITIVITY_FACTOR:g} x dt_sensitivity); "
+                                           "time: one communication step (the master hands inputs on a step late)"}
         if sens > FMU_CHAOTIC:
             fmu["compare"] = False
             fmu["why"] = (f"the reference's own step change (dt halved) moves this signal by {sens:.0%} of its range "

@@ -25,6 +25,7 @@ import argparse
 import csv
 import importlib
 import importlib.util
+import inspect
 import json
 import math
 import os
@@ -35,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["DESCRIPTION", "add_arguments", "run", "run_validation", "compare_case", "run_case", "fmu_availability",
+           "default_fmu_dir", "exit_status",
            "write_summary", "RUNNERS", "EXIT_PASS", "EXIT_FAIL", "EXIT_SKIPPED", "ROW_FIELDS"]
 
 RUNNERS = ("library", "fmu")
@@ -73,7 +75,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fast", action="store_true", help="only the fast subset (stationary-bottom, up-5)")
     parser.add_argument("--runner", default="library,fmu", metavar="LIST",
                         help="comma-separated runners: library, fmu (default both)")
-    parser.add_argument("--fmu-dir", default="build/fmu", metavar="DIR", help="where the FMUs are (default build/fmu)")
+    parser.add_argument("--fmu-dir", metavar="DIR", help="where the FMUs are (default: build/fmu of the source tree)")
     parser.add_argument("--experiment", action="append", metavar="NAME",
                         help="only this experiment (repeatable; default every reference)")
     parser.add_argument("--allow-skip", action="store_true",
@@ -91,24 +93,43 @@ def _parse_runners(text: str) -> tuple[str, ...]:
     return tuple(dict.fromkeys(runners))
 
 
-def fmu_availability(fmu_dir: str | Path = "build/fmu") -> tuple[bool, str]:
+def fmu_availability(fmu_dir: str | Path | None = None) -> tuple[bool, str]:
     """(True, '') when the FMU runs can go ahead, else (False, why not)."""
-    fmu_dir = Path(fmu_dir)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     if importlib.util.find_spec("fmpy") is None:
         return False, "fmpy is not installed (pip install fmpy)"
     fmus = sorted(fmu_dir.glob("*.fmu")) if fmu_dir.is_dir() else []
     if not fmus:
         return False, f"no FMUs in {fmu_dir} (build them first)"
     try:
-        cosim = importlib.import_module("elevator_sway.cosim")
+        _cosimulate()
     except ImportError as e:
-        return False, f"elevator_sway.cosim cannot be imported: {e}"
-    if not callable(getattr(cosim, "cosimulate", None)):
-        return False, "elevator_sway.cosim has no cosimulate()"
+        return False, str(e)
     return True, ""
 
 
-def run_case(case, runner: str, fmu_dir: str | Path = "build/fmu"):
+def _cosimulate():
+    """The co-simulation master: ``elevator_sway.cosim.cosimulate``, else ``elevator_sway.fmu.master.cosimulate``."""
+    problems = []
+    for module in ("elevator_sway.cosim", "elevator_sway.fmu.master"):
+        try:
+            found = getattr(importlib.import_module(module), "cosimulate", None)
+        except ImportError as e:
+            problems.append(f"{module}: {e}")
+            continue
+        if callable(found):
+            return found
+        problems.append(f"{module} has no cosimulate()")
+    raise ImportError("no co-simulation master: " + "; ".join(problems))
+
+
+def default_fmu_dir() -> Path:
+    """``build/fmu`` of the source tree (where the FMU build puts them), else ``./build/fmu``."""
+    here = Path(__file__).resolve().parents[3] / "build" / "fmu"
+    return here if here.is_dir() else Path("build/fmu")
+
+
+def run_case(case, runner: str, fmu_dir: str | Path | None = None):
     """Re-run one reference case with ``runner``; returns the Result (columns by name, ``.time``)."""
     from ..parameters import Parameters
 
@@ -121,14 +142,21 @@ def run_case(case, runner: str, fmu_dir: str | Path = "build/fmu"):
         from ..experiments import EXPERIMENTS
         from .reference import FMU_STEP
 
-        exp = EXPERIMENTS[case.experiment]
-        current = {k: getattr(exp.settings, k) for k in case.settings}
-        if current != case.settings:  # cosimulate takes the experiment's own settings, no overrides
-            raise ValueError(f"the reference's scenario settings {case.settings} differ from {case.experiment!r}'s "
-                             f"current ones {current}; cosimulate cannot override them")
-        cosim = importlib.import_module("elevator_sway.cosim")
-        return cosim.cosimulate(case.experiment, params, duration=case.stop, step=FMU_STEP, fmu_dir=str(fmu_dir),
-                                progress=False)
+        fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+        cosimulate = _cosimulate()
+        kwargs = {"duration": case.stop, "step": FMU_STEP, "fmu_dir": str(fmu_dir), "progress": False}
+        accepted = inspect.signature(cosimulate).parameters
+        if "output_interval" in accepted:  # rows on the reference's grid (a multiple of the step)
+            kwargs["output_interval"] = case.output_interval
+        if any(p.kind is p.VAR_KEYWORD for p in accepted.values()):
+            kwargs.update(case.settings)
+        else:
+            exp = EXPERIMENTS[case.experiment]
+            current = {k: getattr(exp.settings, k) for k in case.settings}
+            if current != case.settings:
+                raise ValueError(f"the reference's scenario settings {case.settings} differ from {case.experiment!r}'s "
+                                 f"current ones {current}, and this cosimulate takes no settings")
+        return cosimulate(case.experiment, params, **kwargs)
     raise ValueError(f"unknown runner {runner!r}; choose from {', '.join(RUNNERS)}")
 
 
@@ -206,7 +234,7 @@ def compare_case(case, result, runner: str, out: str | Path, keep: str = "failed
             budget -= 1
             title = (f"{case.experiment} [{runner}] {signal}: {res.points_outside} point(s) outside, max "
                      f"{res.max_error:.3g} {entry.get('unit', '')} beyond a half-width of {res.tol_y:.3g}")
-            plot = str(plot_funnel_png(res.funnel_dir, out / "plots" / where.with_suffix(".png"), title,
+            plot = str(plot_funnel_png(res.funnel_dir, out / "plots" / where.parent / f"{where.name}.png", title,
                                        entry.get("unit", "")))
         rows.append(_row(case, runner, signal, status="pass" if res.passed else "fail", passed=res.passed,
                          max_error=res.max_error, max_error_rel=res.max_error_rel, max_difference=res.max_difference,
@@ -217,7 +245,7 @@ def compare_case(case, result, runner: str, out: str | Path, keep: str = "failed
 
 
 def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, reference_dir: str | Path | None = None,
-                   fmu_dir: str | Path = "build/fmu", experiments=None, progress: bool = False,
+                   fmu_dir: str | Path | None = None, experiments=None, progress: bool = False,
                    write: bool = True, max_plots: int | None = None) -> list[dict[str, Any]]:
     """Re-run the reference experiments with each runner and compare; returns one row per (experiment, runner, signal).
 
@@ -232,8 +260,8 @@ def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, refer
         experiment with ``signal`` ``"*"``, ``status`` ``"skipped"`` and the reason.
     reference_dir : path, optional
         Default: ``reference/`` of the source tree.
-    fmu_dir : path
-        Where the FMUs are.
+    fmu_dir : path, optional
+        Where the FMUs are (default :func:`default_fmu_dir`).
     experiments : iterable of str, optional
         Only these experiments (within the subset).
     progress : bool
@@ -269,6 +297,7 @@ def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, refer
             raise ValueError(f"no reference case {unknown}; cases: {', '.join(CASES)}")
         names = [n for n in names if n in set(experiments)]
     cases = load_cases(reference_dir, names if subset == "fast" or experiments else None)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     available = {r: (True, "") for r in runners}
     if "fmu" in runners:
         available["fmu"] = fmu_availability(fmu_dir)
