@@ -28,32 +28,49 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--set", action="append", metavar="NAME=VALUE",
                         help="override a parameter or scenario setting (repeatable); see 'elevator-sway params'")
     parser.add_argument("--fmu-dir", help="folder of the .fmu files (default: build/fmu)")
+    parser.add_argument("--stream", action="store_true",
+                        help="stream the CSV to disk piece by piece (automatic above 600 s simulated)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
     from .cli import parse_sets
-    from .fmu.master import CosimError, cosimulate
+    from .fmu.master import CosimError, cosimulate, cosimulate_to_csv
     from .parameters import Parameters
 
     values, settings = parse_sets(args.set or [])
     params = Parameters(**values)
+    from .experiments import experiment
+
+    if args.duration is not None:
+        settings["duration"] = args.duration
+    duration = experiment(args.experiment, params, **settings).duration
+    out = Path(args.out)
+    csv = out / f"{args.experiment}-cosim.csv"
+    png = out / f"{args.experiment}-cosim.png"
+    common = dict(step=args.step, output_interval=args.output_interval, fmu_dir=args.fmu_dir,
+                  progress=False if args.quiet else None, **settings)
     try:
-        res = cosimulate(args.experiment, params, duration=args.duration, step=args.step,
-                         output_interval=args.output_interval, fmu_dir=args.fmu_dir,
-                         progress=False if args.quiet else None, **settings)
+        if args.stream or duration > STREAM_ABOVE:
+            res = cosimulate_to_csv(csv, args.experiment, params, **common)
+            peaks = {k: max(abs(lo), abs(hi)) for k, (lo, hi) in res.peaks_all.items() if k != "time"}
+        else:
+            res = cosimulate(args.experiment, params, **common)
+            res.save_csv(csv)
+            peaks = res.peaks()
     except CosimError as e:
         import sys
 
         print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
         return 3
-    out = Path(args.out)
-    csv = res.save_csv(out / f"{args.experiment}-cosim.csv")
-    png = out / f"{args.experiment}-cosim.png"
     res.plot(png)
-    print(f"{args.experiment}: co-simulated {res.time[-1]:g} s with a {args.step:g} s communication step in "
-          f"{res.wall_time:.2f} s (real-time factor {res.real_time_factor:.0f}); smallest Zhai step {res.dt:.3g} s")
-    for name, value in res.peaks().items():
-        print(f"  {name:<24} {value:.6g}")
+    print(f"{args.experiment}: co-simulated {duration:g} s with a {args.step:g} s communication step in "
+          f"{res.wall_time:.2f} s (real-time factor {duration / res.wall_time:.0f}); smallest Zhai step {res.dt:.3g} s")
+    for name in ("rope.y_mid", "car.y", "car.a_y", "shoe.F_UL", "shoe.F_LL", "plate.P_UL"):
+        print(f"  peak |{name}| {peaks[name]:.6g}")
     print(f"  csv: {csv}\n  png: {png}")
     return 0
+
+
+STREAM_ABOVE = 600.0
+"""Co-simulations longer than this [s simulated] stream their CSV to disk (flat memory)."""
