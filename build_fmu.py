@@ -35,6 +35,27 @@ def _slave_class(name: str):
     return getattr(module, name)
 
 
+def documentation(name: str, cls, slave, folder: Path) -> Path:
+    """Write documentation/index.html of one FMU: what it models (its module docstring) and every variable."""
+    import ast
+    import html
+
+    doc = ast.get_docstring(ast.parse((FMU_SRC / f"{name}.py").read_text())) or ""
+    rows = "".join(
+        f"<tr><td><code>{html.escape(n)}</code></td><td>{s.causality}</td><td>{html.escape(s.unit)}</td>"
+        f"<td>{html.escape(s.range_text()) if s.kind is not bool else ''}</td><td>{html.escape(s.description)}</td></tr>"
+        for n, s in slave.specs.items())
+    text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{name}</title></head><body>"
+            f"<h1>{name}</h1><p>{html.escape(cls.description)}</p><pre>{html.escape(doc)}</pre>"
+            "<p>Equations: MODEL.md of the elevator-sway project (sections named above); the library "
+            "<code>elevator_sway</code> ships in <code>resources/</code>.</p>"
+            "<table border='1' cellspacing='0' cellpadding='3'><tr><th>variable</th><th>causality</th><th>unit</th>"
+            f"<th>range</th><th>description</th></tr>{rows}</table></body></html>")
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "index.html").write_text(text, encoding="utf-8")
+    return folder
+
+
 def build_one(name: str, out: Path) -> Path:
     """Build, complete and wrap one FMU; returns its path."""
     from pythonfmu.builder import FmuBuilder
@@ -43,14 +64,16 @@ def build_one(name: str, out: Path) -> Path:
     from elevator_sway.fmu.shim import wrap_binary
     from elevator_sway.fmu.slave import FAILED_FLAG
 
+    cls = _slave_class(name)
+    slave = cls(instance_name="build")
     project = [ROOT / "src" / "elevator_sway", FMU_SRC / "elevator_sway_fmu_boot.py", FMU_SRC / "requirements.txt"]
     with tempfile.TemporaryDirectory() as tmp:
-        built = FmuBuilder.build_FMU(FMU_SRC / f"{name}.py", dest=tmp, project_files=project,
-                                     canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        docs = documentation(name, cls, slave, Path(tmp) / "documentation")
+        built = FmuBuilder.build_FMU(FMU_SRC / f"{name}.py", dest=Path(tmp) / "fmu", project_files=project,
+                                     documentation_folder=docs, canGetAndSetFMUstate=True, canSerializeFMUstate=True)
         target = out / f"{name}.fmu"
         out.mkdir(parents=True, exist_ok=True)
         Path(built).replace(target)
-    slave = _slave_class(name)(instance_name="build")
     failed_vr = list(slave.specs).index(FAILED_FLAG)
     with zipfile.ZipFile(target) as z:
         original = z.read(f"binaries/linux64/{name}.so")

@@ -77,7 +77,7 @@ def test_capability_flags_are_honest(fmu_dir, name):
     with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
         names = set(z.namelist())
     assert {f"binaries/linux64/{name}.so", f"binaries/linux64/{name}.pythonfmu.so", "resources/requirements.txt",
-            "resources/elevator_sway/__init__.py"} <= names
+            "resources/elevator_sway/__init__.py", "documentation/index.html"} <= names
 
 
 # ---- results -------------------------------------------------------------------------------------------------
