@@ -289,6 +289,23 @@ def test_fmu_runs_are_skipped_with_the_reason_when_there_are_no_fmus(reference_d
     assert "SKIPPED" in (tmp_path / "out" / "report.md").read_text()
 
 
+def test_isolated_fmu_run_reports_a_crash_of_its_process(monkeypatch, tmp_path):
+    import types
+
+    case = types.SimpleNamespace(experiment="up-5", parameters={}, settings={}, stop=1.0, output_interval=0.02)
+    monkeypatch.setattr(validate, "_CHILD", "import os; os.abort()")
+    result, problem = validate._run_isolated(case, tmp_path)
+    assert result is None and "signal 6 before writing a result" in problem
+    writes_then_aborts = ("import os, sys, numpy as np; fh = open(sys.argv[2], 'wb'); "
+                          "np.savez(fh, columns=np.array(['time', 'car.y']), data=np.zeros((3, 2))); fh.close(); os.abort()")
+    monkeypatch.setattr(validate, "_CHILD", writes_then_aborts)
+    result, problem = validate._run_isolated(case, tmp_path)
+    assert result.columns == ["time", "car.y"] and "after writing its result" in problem
+    monkeypatch.setattr(validate, "_CHILD", "import sys; print('ValueError: no such FMU', file=sys.stderr); sys.exit(1)")
+    result, problem = validate._run_isolated(case, tmp_path)
+    assert result is None and problem.endswith("exit status 1 before writing a result: ValueError: no such FMU")
+
+
 def test_validate_command_exit_status(reference_dir, tmp_path):
     empty = tmp_path / "no-fmus"
     empty.mkdir()
@@ -346,3 +363,17 @@ def test_full_validation_of_every_reference_case(tmp_path):
 def test_simulate_output_interval_sets_the_reference_grid():
     res = es.simulate("up-5", es.Parameters(output_interval=reference.OUTPUT_INTERVAL), duration=1.0, progress=False)
     assert np.allclose(np.diff(res.time), reference.OUTPUT_INTERVAL)
+
+
+@pytest.mark.slow
+def test_fmu_runs_of_the_fast_subset_stay_in_their_funnels(fmu_dir, tmp_path):
+    """The FMU runner through the real co-simulation master (FMUs built by tests/conftest.py)."""
+    root = reference.default_reference_dir()
+    if not root.is_dir():
+        pytest.skip("reference/ not generated in this tree yet")
+    assert validate.fmu_availability(fmu_dir) == (True, "")
+    rows = validate.run_validation(tmp_path, subset="fast", runners=("fmu",), reference_dir=root, fmu_dir=fmu_dir)
+    assert {r["experiment"] for r in rows} == set(reference.FAST_CASES)
+    assert [(r["experiment"], r["signal"], r["reason"]) for r in rows if r["status"] in ("fail", "error")] == []
+    compared = by_signal([r for r in rows if r["experiment"] == "stationary-bottom"])
+    assert compared["rope.y_mid"]["status"] == "pass" and compared["shoe.J_UL"]["status"] == "pass"

@@ -160,6 +160,80 @@ def run_case(case, runner: str, fmu_dir: str | Path | None = None):
     raise ValueError(f"unknown runner {runner!r}; choose from {', '.join(RUNNERS)}")
 
 
+FMU_TIMEOUT = 3600.0
+"""Wall-time limit of one isolated FMU run [s]."""
+
+_CHILD = "import sys; from elevator_sway.validation.validate import _fmu_child; sys.exit(_fmu_child(sys.argv[1], sys.argv[2]))"
+
+
+class _Columns:
+    """A Result look-alike read back from an isolated run: ``columns``, ``result[name]``, ``time``."""
+
+    def __init__(self, columns: list[str], data) -> None:
+        self.columns, self._data = list(columns), data
+
+    def __getitem__(self, name: str):
+        return self._data[:, self.columns.index(name)]
+
+    @property
+    def time(self):
+        return self["time"]
+
+
+def _fmu_child(spec_path: str, out_path: str) -> int:
+    """Child process of an isolated FMU run: run the case described in ``spec_path``, write the columns to ``out_path``."""
+    import types
+
+    import numpy as np
+
+    spec = json.loads(Path(spec_path).read_text(encoding="utf-8"))
+    case = types.SimpleNamespace(**{k: spec[k] for k in ("experiment", "parameters", "settings", "stop", "output_interval")})
+    try:
+        result = run_case(case, "fmu", spec["fmu_dir"])
+    except Exception as e:  # reported to the parent on the last stderr line
+        print(f"{type(e).__name__}: {e}", file=sys.stderr)
+        return 1
+    part = Path(out_path + ".part")
+    with part.open("wb") as fh:
+        np.savez(fh, columns=np.array(list(result.columns)), data=np.column_stack([result[c] for c in result.columns]))
+    os.replace(part, out_path)
+    return 0
+
+
+def _run_isolated(case, fmu_dir: Path, timeout: float = FMU_TIMEOUT):
+    """Run one FMU case in its own process; (result or None, problem ('' if the process ended cleanly)).
+
+    A crash of the FMU runtime (or anything it loads) cannot take the validation down with it, and a process that
+    crashes even after writing its result is reported, not hidden.
+    """
+    import subprocess
+    import tempfile
+
+    import numpy as np
+
+    with tempfile.TemporaryDirectory(prefix="validate-fmu-") as tmp:
+        spec = Path(tmp) / "case.json"
+        out = Path(tmp) / "result.npz"
+        spec.write_text(json.dumps({"experiment": case.experiment, "parameters": case.parameters, "settings": case.settings,
+                                    "stop": case.stop, "output_interval": case.output_interval,
+                                    "fmu_dir": str(fmu_dir)}), encoding="utf-8")
+        try:
+            proc = subprocess.run([sys.executable, "-c", _CHILD, str(spec), str(out)], capture_output=True, text=True,
+                                  timeout=timeout)
+        except subprocess.TimeoutExpired:
+            return None, f"the FMU run did not finish within {timeout:g} s"
+        result = None
+        if out.is_file():
+            with np.load(out) as z:
+                result = _Columns([str(c) for c in z["columns"]], z["data"])
+        if proc.returncode == 0 and result is not None:
+            return result, ""
+        last = (proc.stderr.strip().splitlines() or [""])[-1][:300]
+        how = f"signal {-proc.returncode}" if proc.returncode < 0 else f"exit status {proc.returncode}"
+        when = "after writing its result" if result is not None else "before writing a result"
+        return result, f"the FMU run's process ended with {how} {when}" + (f": {last}" if last else "")
+
+
 def _columns_of(result) -> tuple[Any, dict[str, Any]]:
     import numpy as np
 
@@ -246,7 +320,7 @@ def compare_case(case, result, runner: str, out: str | Path, keep: str = "failed
 
 def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, reference_dir: str | Path | None = None,
                    fmu_dir: str | Path | None = None, experiments=None, progress: bool = False,
-                   write: bool = True, max_plots: int | None = None) -> list[dict[str, Any]]:
+                   write: bool = True, max_plots: int | None = None, isolate_fmu: bool = True) -> list[dict[str, Any]]:
     """Re-run the reference experiments with each runner and compare; returns one row per (experiment, runner, signal).
 
     Parameters
@@ -270,6 +344,9 @@ def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, refer
         Write the summary files (default true).
     max_plots : int, optional
         At most this many funnel plots in all (default: one per failing signal).
+    isolate_fmu : bool
+        Run every FMU case in its own Python process (default): a crash of the FMU runtime becomes an
+        ``error`` row with the signal or exit status, and cannot end the validation.
 
     Rows have the keys of :data:`ROW_FIELDS`: ``status`` is ``pass``, ``fail``,
     ``not-compared`` (switched off for that runner, reason given), ``skipped``
@@ -312,15 +389,21 @@ def run_validation(out: str | Path, subset: str = "full", runners=RUNNERS, refer
                     print(f"  {case.experiment:<18} {runner:<7} SKIPPED: {why}")
                 continue
             t0 = time.perf_counter()
+            problem = ""
             try:
-                result = run_case(case, runner, fmu_dir)
+                if runner == "fmu" and isolate_fmu:
+                    result, problem = _run_isolated(case, fmu_dir)
+                else:
+                    result = run_case(case, runner, fmu_dir)
             except Exception as e:  # a run that fails is a failed validation, reported with its reason
-                rows.append(_row(case, runner, "*", status="error", passed=False, reason=f"{type(e).__name__}: {e}",
-                                 run_wall_time=time.perf_counter() - t0))
-                if progress:
-                    print(f"  {case.experiment:<18} {runner:<7} ERROR: {type(e).__name__}: {e}")
-                continue
+                result, problem = None, f"{type(e).__name__}: {e}"
             wall = time.perf_counter() - t0
+            if problem:
+                rows.append(_row(case, runner, "*", status="error", passed=False, reason=problem, run_wall_time=wall))
+                if progress:
+                    print(f"  {case.experiment:<18} {runner:<7} ERROR: {problem}")
+            if result is None:
+                continue
             left = True if max_plots is None else max(0, max_plots - sum(bool(r["plot"]) for r in rows))
             case_rows = compare_case(case, result, runner, out, wall_time=wall, plots=left)
             rows += case_rows
