@@ -171,6 +171,15 @@ def test_generator_refuses_to_overwrite_and_logs_every_change(tmp_path):
     assert len(entries) == 2 and entries[0].endswith(": first") and entries[1].endswith(": on purpose")
     assert "regenerated table2-10-down" in entries[1]
     assert reference.check(root) == []
+    # a hand edit of the experiment file (here: a loosened funnel) is refused
+    path = root / "table2-10-down" / "experiment.json"
+    text = path.read_text()
+    meta = json.loads(text)
+    meta["funnel"]["rope.y_mid"]["library"]["rtol_y"] = 0.5
+    path.write_text(json.dumps(meta, indent=1))
+    with pytest.raises(reference.ReferenceError, match="edited outside the generator"):
+        reference.load_case(root / "table2-10-down")
+    path.write_text(text)
     # a hand edit of the CSV is caught by its hash
     text = csv_path.read_text().splitlines()
     text[5] = text[5].replace(",", ",1", 1)
@@ -320,17 +329,18 @@ def test_validate_command_exit_status(reference_dir, tmp_path):
     assert rc == 2 and "--runner" in err
 
 
-def test_validate_command_fails_on_a_regression(reference_dir, tmp_path):
-    """End to end: the experiment file asks for a 5 % stiffer roller spring than the one that made the CSV."""
-    bad = tmp_path / "ref"
-    shutil.copytree(reference_dir / "up-5", bad / "up-5")
-    path = bad / "up-5" / "experiment.json"
-    meta = json.loads(path.read_text())
-    meta["parameters"]["k_sr"] *= 1.05
-    path.write_text(json.dumps(meta))
+def test_validate_command_fails_on_a_regression(reference_dir, tmp_path, monkeypatch):
+    """End to end: the model under test has a 5 % stiffer roller spring than the one that made the reference."""
+    original = validate.run_case
+
+    def regressed(case, runner, fmu_dir=None):
+        case.parameters = dict(case.parameters, k_sr=1.05 * case.parameters["k_sr"])
+        return original(case, runner, fmu_dir)
+
+    monkeypatch.setattr(validate, "run_case", regressed)
     out = tmp_path / "out"
-    rc, stdout, _ = run_main(["validate", "--reference", str(bad), "--runner", "library", "--experiment", "up-5",
-                              "--out", str(out), "--quiet", "--max-plots", "3"])
+    rc, stdout, _ = run_main(["validate", "--reference", str(reference_dir), "--runner", "library", "--experiment",
+                              "up-5", "--out", str(out), "--quiet", "--max-plots", "3"])
     assert rc == validate.EXIT_FAIL and "FAIL up-5 [library] car.y" in stdout
     pngs = list((out / "plots").rglob("*.png"))
     assert len(pngs) == 3 and all(p.read_bytes().startswith(PNG_SIGNATURE) for p in pngs)

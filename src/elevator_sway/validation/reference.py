@@ -13,9 +13,11 @@ Regenerate only on purpose::
     python -m elevator_sway.validation.reference --regenerate --reason "why the references change"
 
 Without ``--regenerate`` the script refuses to overwrite an existing reference;
-every write appends a line to ``CHANGELOG.md``. ``--check`` verifies that every
-CSV still has the SHA-256 its experiment file records (a hand edit fails) and
-that every experiment file parses.
+every write appends a line to ``CHANGELOG.md``. Each experiment file records
+the SHA-256 of its CSV and of its own content (``experiment_sha256``, over the
+canonical JSON without that field), so a hand edit of either, a loosened
+funnel included, is refused when the case is loaded. ``--check`` verifies
+every folder.
 
 Funnel tolerances (written into each experiment file, per signal and runner;
 MODEL.md §9 for the impacts):
@@ -246,6 +248,12 @@ def _require(obj: dict, key: str, kinds, where: str):
     return value
 
 
+def _meta_digest(meta: dict) -> str:
+    """SHA-256 of the experiment file's canonical JSON (sorted keys, no whitespace) without ``experiment_sha256``."""
+    body = {k: v for k, v in meta.items() if k != "experiment_sha256"}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, separators=(",", ":")).encode("utf-8")).hexdigest()
+
+
 def load_case(folder: str | os.PathLike) -> ReferenceCase:
     """Parse and check ``folder/experiment.json`` (plain JSON, nothing evaluated); a malformed field is named."""
     from ..experiments import EXPERIMENTS
@@ -314,6 +322,11 @@ def load_case(folder: str | os.PathLike) -> ReferenceCase:
             except ValueError as e:
                 raise ReferenceError(f"{w}.{runner}: {e}") from None
     digest = _require(meta, "csv_sha256", str, where)
+    own = _require(meta, "experiment_sha256", str, where)
+    if own != _meta_digest(meta):
+        raise ReferenceError(f"{where}: content differs from its experiment_sha256: the experiment file was edited "
+                             "outside the generator (regenerate: python -m elevator_sway.validation.reference "
+                             "--regenerate --reason '...')")
     return ReferenceCase(folder, name, float(start), float(stop), float(interval), parameters, settings, funnel, digest,
                          meta)
 
@@ -492,8 +505,10 @@ def generate(reference_dir: str | os.PathLike, reason: str, names=None, regenera
                          "generator": "python -m elevator_sway.validation.reference",
                          "generated": _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"),
                          "wall_time": round(result.wall_time, 3)},
-            "fmu": {"call": f"elevator_sway.cosim.cosimulate({name!r}, Parameters(**parameters), duration=stop, "
-                            f"step={FMU_STEP})", "step": FMU_STEP},
+            "fmu": {"call": f"cosimulate({name!r}, Parameters(**parameters), duration=stop, step={FMU_STEP}, "
+                            f"output_interval={OUTPUT_INTERVAL}{settings_text})",
+                    "master": "elevator_sway.cosim.cosimulate, else elevator_sway.fmu.master.cosimulate; each case in "
+                              "its own process (elevator-sway validate)", "step": FMU_STEP},
             "columns": {n: units[n] for n in ["time"] + output_names()},
             "reference_csv": CSV_NAME,
             "csv_sha256": "",
@@ -502,6 +517,7 @@ def generate(reference_dir: str | os.PathLike, reason: str, names=None, regenera
         tmp = Path(tempfile.mkdtemp(prefix=f".{name}.", dir=root))
         try:
             meta["csv_sha256"] = _write_csv(result, tmp / CSV_NAME)
+            meta["experiment_sha256"] = _meta_digest(meta)
             (tmp / JSON_NAME).write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
             readme = _case_readme(name, meta, _case_numbers(result), (tmp / CSV_NAME).stat().st_size)
             (tmp / "README.md").write_text(readme, encoding="utf-8")
