@@ -43,10 +43,10 @@ RUNNERS = ("library", "fmu")
 EXIT_PASS, EXIT_FAIL, EXIT_USAGE, EXIT_SKIPPED = 0, 1, 2, 5
 
 DESCRIPTION = """Re-run every experiment of reference/ through the library and through the FMUs and compare each
-output with its reference by a tolerance funnel (pyfunnel): relative and absolute tolerance in y, 1 ms in time,
-per signal from the experiment file. Raw impact peaks (shoe.F_*, plate.P_*, car.a_y) do not converge and get a
-wide funnel; the cumulative impulses (shoe.J_*, plate.J_*) and the 5 Hz low-passed impact forces (shoe.F_lp_*,
-plate.P_lp_*) carry the tight check (MODEL.md section 9).
+output with its reference by a tolerance funnel (pyfunnel): relative and absolute tolerance in y, 1 ms in time
+(one communication step for the FMU runs), per signal from the experiment file. Raw impact peaks (shoe.F_*,
+plate.P_*, car.a_y) do not converge and get a wide funnel; the cumulative impulses (shoe.J_*, plate.J_*) and
+the 5 Hz low-passed impact forces (shoe.F_lp_*, plate.P_lp_*) carry the tight check (MODEL.md section 9).
 
 Writes summary.csv, summary.json and report.md to --out, with a plot of the funnel for every failing signal.
 
