@@ -17,10 +17,10 @@ event functions, in the same modal-approach form the Zhai solver splits at
     g_lift,k  = Delta_m,k - (lift threshold)     g_plate,k = Delta_m,k - (plate threshold)
 
 Every event is terminal: the integration stops on the breakpoint and starts
-again from it, so no step of the stiff solver ever straddles a kink. After a
-restart the event that fired only watches for the crossing back (the
-direction it did not cross in), so a root found a few ulps short of the kink
-is not found again.
+again from just past it (a forward-Euler nudge of about 1e-12 s, so that the
+solver's first f(t0, y0) is on the new branch), and no step of the stiff
+solver ever straddles a kink. After a restart the event that fired only
+watches for the crossing back (the direction it did not cross in).
 
 The Jacobian of A is taken by finite differences over groups of columns that
 share no row (a greedy colouring of the structural pattern :func:`jacobian_pattern`:
@@ -29,6 +29,24 @@ each rail's modes coupled among themselves through its two shoes), so one
 Jacobian costs 2 (2 n_modes + 3) calls of the assembly instead of
 2 (N + 1 + 2 n_modes); it goes to Radau as a sparse matrix (sparse LU) and
 to LSODA as a dense one.
+
+Measured (40 rope segments and 40 rail modes, 7 s of stationary-bottom, CPU time on a shared machine):
+Radau with this grouped Jacobian and with scipy's own grouping on the same pattern (``jacobian="sparsity"``)
+cost the same, 6.5 - 7.7 s; without the pattern (dense differences, dense LU) 47 s. At rtol 1e-9 the
+problem is not stiff in practice: the excited rail and contact vibrations must be resolved, so Radau's
+steps come out near 2e-4 s (a third of the Zhai step) with about nine calls of the assembly each, and
+LSODA, mostly in its Adams mode, needs a seventh of Radau's right-hand-side calls (2.0 s) although it
+re-forms its Jacobian at every restart and change of mode. The full size (200 segments, 138 modes)
+takes Radau 47 s and LSODA 40 s for those 7 s; the Zhai solver 0.015 s.
+
+Findings: at its default step Zhai agrees with the reference to 0.001 - 0.2 % of a signal's excursion
+(pointwise; up to 0.5 % for car.a_y) and to 0.1 % in peaks and RMS, and the difference falls at order 2 while the step is coarse.
+It falls more slowly (order 1 - 1.6) at the finest steps because the roller dashpot switches off at
+lift-off (the total force jumps by c_sr times the approach rate, MODEL.md §4): at a split point
+Zhai takes the acceleration from whichever side of the jump the interpolated crossing lands on and
+carries it through the next sub-step (an O(dt) velocity error per lift-off; splitting every crossing,
+zhai_split_min = 0, does not help). With c_sr = 0 (a force law with kinks only) the observed order is
+2.00 throughout (tests/test_stiff.py).
 
 Both runs start from the preloaded static equilibrium at rest, as
 :class:`elevator_sway.solver.Solver` does, and see the inputs of
@@ -145,16 +163,15 @@ class StiffSystem:
         self.y0 = np.concatenate([X0, np.zeros(self.n)])
         self._scratch = system.new_scratch(model.n_modes)
         self.shoes = np.zeros((4, len(system.SHOE_FIELDS)))
-        self._A = np.empty(self.n)
         self._inp_t: list[float] = []
         self._inp_v: list[np.ndarray] = []
         self._last_t = math.nan
         self._last_y = np.full(2 * self.n, np.nan)
         self._last_g = np.zeros(8)
-        self.groups = column_groups(jacobian_pattern(model))
         pattern = jacobian_pattern(model)
+        self.groups = column_groups(pattern)
         self._rows = [np.flatnonzero(pattern[:, g].any(axis=1)) for g in self.groups]
-        self._col_of_row = []
+        self._col_of_row = []  # for each group: the column (of the group) that each touched row belongs to
         for g, rows in zip(self.groups, self._rows):
             owner = np.full(self.n, -1)
             for j in g:
@@ -476,7 +493,7 @@ def crosscheck(cases=("stationary-bottom", "up-5"), duration: float | None = Non
         The scipy solver of the reference.
     params : Parameters, optional
         Used for both solvers; default ``Parameters(**CROSSCHECK_PARAMS)`` (40 rope segments, 40 rail modes:
-        the full size takes Radau about ten times longer).
+        the full size, 200 and 138, takes Radau about 7 times the CPU time, 47 s for 7 s of stationary-bottom).
     refinements : int
         Also run Zhai at dt/2, ..., dt/2**refinements (fixed steps) to show the difference fall with dt.
 
@@ -527,6 +544,8 @@ def crosscheck(cases=("stationary-bottom", "up-5"), duration: float | None = Non
                             f"({', '.join(kinds) if kinds else 'none'})")
     out["notes"].append(f"same Parameters for both solvers: n_rope_segments = {params.n_rope_segments}, "
                         f"n_rail_modes = {params.n_rail_modes} (default 200 and 138)")
+    out["notes"].append("times exclude the one-off set-up both share (compiled kernels, rail modes: a short warm-up "
+                        "run goes first); the reference runs with one BLAS thread")
     out["notes"].append("RMS about the value at t = 0 (the preload f0 for shoe forces); err_pct: largest pointwise "
                         "|Zhai - reference| in % of the reference's largest excursion from t = 0")
     return out
