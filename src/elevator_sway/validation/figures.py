@@ -88,11 +88,18 @@ def figure8(bottom, fe_series: dict | None = None, fe_label: str = "FE reference
     if fe_series is not None:
         ref = fe_series.get("ref", {})
         tr = np.asarray(fe_series.get("time", []))
-        for ax, names in ((axes[0], ("rope.y_mid",)), (axes[1], ("plate.P_UL", "shoe.P_UL"))):
-            for name in names:
-                if name in ref and tr.size:
-                    ax.plot(tr, np.asarray(ref[name]), lw=0.8, ls="--", color="k", label=fe_label)
-                    break
+        if "rope.y_mid" in ref and tr.size:
+            axes[0].plot(tr, np.asarray(ref["rope.y_mid"]), lw=0.8, ls="--", color="k", label=fe_label)
+        if "plate.P_UL" in ref and tr.size:
+            axes[1].plot(tr, np.asarray(ref["plate.P_UL"]), lw=0.8, ls="--", color="k", label=fe_label)
+        elif "plate.J_UL" in ref and tr.size > 1:  # the FE gives the plate impulse: compare interval-mean forces
+            mid = 0.5 * (tr[1:] + tr[:-1])
+            axes[1].plot(mid, np.diff(np.asarray(ref["plate.J_UL"])) / np.diff(tr), lw=0.8, ls="--", color="k",
+                         label=f"{fe_label}, interval-mean dJ/dt")
+            zhai = fe_series.get("zhai", {})
+            if "plate.J_UL" in zhai:
+                axes[1].plot(mid, np.diff(np.asarray(zhai["plate.J_UL"])) / np.diff(tr), lw=0.8, color="C0",
+                             label="this model, interval-mean dJ/dt (same samples)")
     axes[0].set_ylabel("(a) rope midpoint y [m]")
     axes[1].set_ylabel("(b) plate force P_UL [N]")
     axes[1].set_xlabel("time [s]")

@@ -44,7 +44,8 @@ PAPER_FIGURES = tuple(range(8, 20))
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``elevator-sway report``."""
-    parser.add_argument("--out", default="out/report", help="output folder (default out/report); writes report.html")
+    parser.add_argument("--out", default="out/report",
+                        help="output folder (default out/report); writes report.html and findings.json")
     parser.add_argument("--quick", action="store_true",
                         help="short cross-checks, fast validation subset (for tests, about a minute)")
     parser.add_argument("--skip-crosschecks", action="store_true",
@@ -886,16 +887,27 @@ def _validation_section(ext: External | None) -> str:
     if not ext.ok:
         return "".join(parts) + _unavailable("validation", ext.reason)
     rows = list(ext.value or [])
-    n_pass = sum(bool(r.get("passed")) for r in rows)
-    parts.append(f"<p>{n_pass} of {len(rows)} signal comparisons inside their funnels ({ext.wall_time:.1f} s; "
-                 f"{_e(', '.join(ext.used_kwargs))}).</p>")
-    shown = [dict(r, passed="PASS" if r.get("passed") else "FAIL") for r in rows]
-    parts.append(_dict_table(shown, "validation-rows", verdict_col="passed"))
+    compared = [r for r in rows if r.get("passed") is not None]
+    n_pass = sum(r.get("passed") is True for r in compared)
+    others = {}
+    for r in rows:
+        if r.get("passed") is None:
+            others[str(r.get("status", "not compared"))] = others.get(str(r.get("status", "not compared")), 0) + 1
+    parts.append(f"<p>{n_pass} of {len(compared)} compared signals inside their funnels"
+                 + "".join(f"; {n} rows {_e(k)}" for k, n in others.items())
+                 + f" ({ext.wall_time:.1f} s; called with {_e(', '.join(ext.used_kwargs))}).</p>")
+    wanted = ("experiment", "runner", "signal", "verdict", "status", "max_error", "max_error_rel", "points_outside",
+              "tol_y", "reason", "run_wall_time")
+    shown = []
+    for r in rows:
+        verdict = {True: "PASS", False: "FAIL"}.get(r.get("passed"), str(r.get("status", "-")))
+        shown.append({k: (verdict if k == "verdict" else r.get(k, "")) for k in wanted if k == "verdict" or k in r})
+    parts.append(_dict_table(shown, "validation-rows", verdict_col="verdict"))
     embedded = 0
     for r in rows:
         plot = r.get("plot")
-        if not r.get("passed") and plot and str(plot).endswith(".png") and Path(plot).is_file() and embedded < 12:
-            parts.append(f"<p>{_e(r.get('experiment'))} / {_e(r.get('runner'))} / {_e(r.get('signal'))}:</p>"
+        if r.get("passed") is False and plot and str(plot).endswith(".png") and Path(plot).is_file() and embedded < 12:
+            parts.append(f"<p>funnel of {_e(r.get('experiment'))} / {_e(r.get('runner'))} / {_e(r.get('signal'))}:</p>"
                          f'<div class="wide">{_img(file_base64(plot), "validation-figure", alt=str(plot))}</div>')
             embedded += 1
     return "".join(parts)
@@ -937,12 +949,14 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
         few = {"cases": ("stationary-bottom",)} if quick else {}  # quick: the paper's Figure 8 case only
         if duration is not None:
             few["duration"] = duration
+        fmu_dir = Path(__file__).resolve().parents[3] / "build" / "fmu"  # the source tree's FMUs, wherever we run
         parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck", dict(few)),
                  ("stiff", "stiff-solver cross-check", "elevator_sway.validation.stiff", "crosscheck",
                   dict(few, **({"refinements": 0} if quick else {}))),
                  ("validate", "validation", "elevator_sway.validation.validate", "run_validation",
-                  {"out": str(out / "validation"), "subset": "fast" if quick else "full",
-                   "runners": ("library",) if quick else ("library", "fmu")}))
+                  dict({"out": str(out / "validation"), "subset": "fast" if quick else "full",
+                        "runners": ("library",) if quick else ("library", "fmu"), "max_plots": 12},
+                       **({"fmu_dir": str(fmu_dir)} if fmu_dir.is_dir() else {}))))
         for key, name, module, function, kwargs in parts:
             jobs[key] = _ExternalJob(name, module, function, kwargs, timeout, str(logs / f"{key}.log"))
 
@@ -1009,6 +1023,10 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
     tmp_path = path.with_suffix(".html.part")
     tmp_path.write_text(page.replace("@@WALL@@", f"{time.perf_counter() - start:.1f}"), encoding="utf-8")
     os.replace(tmp_path, path)
+    import dataclasses
+    import json
+
+    (out / "findings.json").write_text(json.dumps([dataclasses.asdict(f) for f in found], indent=1), encoding="utf-8")
     summary = {s: sum(f.status == s for f in found) for s in ("PASS", "FAIL", "N/A")}
     summary["unavailable"] = [e.name for e in ext.values() if not e.ok]
     if skip_crosschecks:
