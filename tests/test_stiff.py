@@ -134,6 +134,16 @@ def test_radau_and_lsoda_agree(radau, lsoda):
         assert row["err_pct"] < 1e-5, row
 
 
+def test_segments_without_output_samples(scenario, lsoda):
+    """Sparse output times leave most segments between breakpoints without a sample: the same values come out."""
+    t_eval = lsoda.time[[0, 200, 400, 480]]
+    sparse_run = stiff.reference_run(scenario, SMALL, t_eval, method="LSODA")
+    assert sparse_run.event_times == lsoda.event_times
+    for s in stiff.SIGNALS:
+        dense = lsoda.signals[s][[0, 200, 400, 480]]
+        np.testing.assert_allclose(sparse_run.signals[s], dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max(), err_msg=s)
+
+
 def test_crosscheck_table_has_the_interface_fields():
     p = Parameters(n_rope_segments=6, n_rail_modes=4)
     out = stiff.crosscheck(cases=("stationary-bottom",), duration=0.2, method="LSODA", params=p, refinements=1)

@@ -400,9 +400,10 @@ def _reference_run(scenario, params, t_eval, method, rtol, max_segments, keep_st
                         events=ode.events(directions), **options)
         if sol.status < 0:
             raise RuntimeError(f"{method} failed after t = {t:.6g} s: {sol.message}")
-        k = sol.t.size
-        Y[:, filled:filled + k] = sol.y
-        filled += k
+        k = len(sol.t)  # a segment between two close breakpoints may hold no output sample (then sol.t == [])
+        if k:
+            Y[:, filled:filled + k] = sol.y
+            filled += k
         if sol.status != 1:
             break
         # a breakpoint: restart on it
