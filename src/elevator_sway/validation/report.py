@@ -95,6 +95,11 @@ def _external_child(conn, module: str, function: str, kwargs: dict, log_path: st
     except OSError:
         pass
     _die_with_parent()
+    import signal
+    import sys
+
+    # a timeout sends SIGTERM: exit through Python so that the child's locks and temporary files are released
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     if log_path:  # C-level output (OpenSees, FMUs) goes to the part's log, not into the report's terminal
         fd = os.open(log_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         os.dup2(fd, 1)
@@ -177,13 +182,18 @@ class _ExternalJob:
         return f"{first} (output of the process: {self.log_path})" + sep + rest if self.log_path else reason
 
     def _stop(self) -> None:
+        """End the child's process group (made by the child itself, setsid): politely first, then for sure."""
         import signal
 
-        try:
-            os.killpg(self._proc.pid, signal.SIGKILL)  # the group the child made for itself (setsid)
-        except (OSError, ProcessLookupError):
-            self._proc.kill()
-        self._proc.join(5)
+        for sig, grace in ((signal.SIGTERM, 3.0), (signal.SIGKILL, 5.0)):
+            try:
+                os.killpg(self._proc.pid, sig)
+            except (OSError, ProcessLookupError):
+                if sig == signal.SIGKILL:
+                    self._proc.kill()
+            self._proc.join(grace)
+            if not self._proc.is_alive():
+                return
 
 
 # ---------------------------------------------------------------------------------------------------------------
