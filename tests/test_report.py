@@ -127,3 +127,30 @@ def test_report_renders_in_a_real_browser(built, tmp_path):
     # the figures drew: many distinct colours (a text-only page has a handful)
     colours = np.unique((pixels[..., :3] * 255).astype(np.uint8).reshape(-1, 3), axis=0)
     assert len(colours) > 500
+
+
+def test_verdicts_follow_the_runs_not_the_page():
+    """Swap the up and down runs, and the bottom and top landings: the verdicts that depend on them flip."""
+    from elevator_sway import sweep
+
+    runs, _ = report._model_runs()
+    rows = [dict(sweep.case_measures(runs[f"table2-{c}-{d}"]), experiment=f"table2-{c}-{d}")
+            for c in range(1, 11) for d in ("up", "down")]
+
+    def verdicts(runs, rows):
+        return {f.claim: f.status for f in report._findings(runs, rows, None)}
+
+    plain = verdicts(runs, rows)
+    swapped_runs = dict(runs, **{"up-5": runs["down-5"], "down-5": runs["up-5"], "bottom": runs["top"],
+                                 "top": runs["bottom"]})
+    flip = {"up": "down", "down": "up"}
+    swapped_rows = [dict(r, experiment=r["experiment"].rsplit("-", 1)[0] + "-" + flip[r["experiment"].rsplit("-", 1)[1]])
+                    for r in rows]
+    swapped = verdicts(swapped_runs, swapped_rows)
+    for claim in ("Upward travel shakes the rope more than downward travel",
+                  "The rope vibrates more going up than going down (5 m/s)"):
+        assert plain[claim] == "PASS" and swapped[claim] == "FAIL", claim
+    resonance = next(c for c in plain if c.startswith("Parked, the rope resonates"))
+    assert plain[resonance] == "PASS" and swapped[resonance] == "FAIL"
+    figure8 = [f.status for f in report._findings(runs, rows, None) if f.figures == "8"]
+    assert figure8 and set(figure8) == {"N/A"}  # no FE cross-check given: not available, never passed
