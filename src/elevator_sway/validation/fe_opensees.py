@@ -59,9 +59,10 @@ __all__ = ["crosscheck", "build_model", "run_fe", "FEModel", "shoe_material", "s
            "rail_frequencies", "eigen_frequencies", "compare", "opensees", "SIGNALS", "DEFAULT_CASES"]
 
 DEFAULT_CASES = ("stationary-bottom", "stationary-middle")
-SIGNALS = ("rope.y_mid", "car.y", "car.theta", "shoe.F_UL", "shoe.F_UL lowpass", "shoe.F_LL", "plate.J_UL")
-"""Compared signals: raw columns, the low-passed upper-left force (the converging impact measure of MODEL.md §9,
-:func:`elevator_sway.measures.low_passed`) and the cumulative upper-left plate impulse."""
+SIGNALS = ("rope.y_mid", "car.y", "car.theta", "shoe.F_UL", "shoe.F_UL lowpass", "shoe.F_LL", "plate.P_UL", "plate.J_UL")
+"""Compared signals: raw columns (``plate.P_UL`` is the paper's Figure 8b), the low-passed upper-left force (the
+converging impact measure of MODEL.md §9, :func:`elevator_sway.measures.low_passed`) and the cumulative
+upper-left plate impulse."""
 
 _INSTALL_HINT = ("the OpenSees cross-check needs openseespy: `pip install openseespy` (on Debian/Ubuntu it also needs "
                  "the system packages libblas3 and liblapack3: `apt-get install -y libblas3 liblapack3`)")
@@ -369,7 +370,6 @@ def run_fe(params: Parameters | None = None, case: str = "stationary-bottom", du
     ops.algorithm("Newton")
     ops.integrator("Newmark", 0.5, 0.25)
     ops.analysis("Transient")
-    model.n_dof = int(ops.systemSize())
 
     n_samples = int(round(duration / interval)) + 1
     names = ("UL", "UR", "LL", "LR")
@@ -415,7 +415,7 @@ def run_fe(params: Parameters | None = None, case: str = "stationary-bottom", du
     out["wall_time"] = time.perf_counter() - start
     out["dt"] = dt
     out["steps"] = steps
-    out["n_dof"] = model.n_dof
+    out["n_dof"] = model.n_dof = int(ops.systemSize())
     ops.wipe()
     return out
 
@@ -559,7 +559,7 @@ def compare(zhai: dict, ref: dict, signals=SIGNALS) -> list[dict]:
     """Peak and RMS of each signal in both runs and their differences [%], on the common output grid.
 
     Displacements and rotations: peak = max |x|, RMS of x. Forces: peak = max F, RMS of F - F(0) (the
-    fluctuation about the preloaded state). Impulses: peak = final cumulative value, RMS of the history.
+    fluctuation about the preloaded state; the plate force P(0) = 0). Impulses: peak = final cumulative value, RMS of the history.
     ``rms_of_difference_pct`` is the RMS of the pointwise difference over the RMS of the Zhai signal.
     """
     rows = []
@@ -567,7 +567,7 @@ def compare(zhai: dict, ref: dict, signals=SIGNALS) -> list[dict]:
         a, b = _signal(zhai, name), _signal(ref, name)
         n = min(a.size, b.size)
         a, b = a[:n], b[:n]
-        if name.startswith("shoe.F"):
+        if name.startswith(("shoe.F", "plate.P")):
             pa, pb = float(a.max()), float(b.max())
             fa, fb = a - a[0], b - b[0]
         elif name.startswith("plate.J"):
