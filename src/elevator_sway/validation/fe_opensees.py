@@ -330,9 +330,10 @@ def run_fe(params: Parameters | None = None, case: str = "stationary-bottom", du
     duration : float
         Simulated time [s].
     dt : float, optional
-        Newmark step [s]; default the output interval / 5 (1e-3 s). Measured at the bottom landing (12 s):
+        Newmark step [s]; default the output interval / 5 (1e-3 s). Measured at the bottom landing (30 s):
         halving it to 5e-4 s moves the rope midpoint by 0.01 %, the low-passed upper-left force peak by
-        0.4 % and the plate impulse by 0.5 % (the raw impact peak by 2 %: it does not converge, MODEL.md §9).
+        0.8 % and the plate impulse by 0.3 %, each toward the Zhai run (the raw impact peak by 1.5 %: it does
+        not converge, MODEL.md §9), and doubles the cost.
     gate_dashpot : bool
         Switch each roller dashpot off while its roller is lifted off (MODEL.md §4), checked once per step.
 
