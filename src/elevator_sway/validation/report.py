@@ -906,13 +906,36 @@ def _validation_section(ext: External | None) -> str:
     parts.append(f"<p>{n_pass} of {len(compared)} compared signals inside their funnels"
                  + "".join(f"; {n} rows {_e(k)}" for k, n in others.items())
                  + f" ({ext.wall_time:.1f} s; called with {_e(', '.join(ext.used_kwargs))}).</p>")
+    # one line per experiment and runner; the failing signals in full; every row folded away below
+    groups: dict[tuple, dict] = {}
+    for r in rows:
+        g = groups.setdefault((str(r.get("experiment", "")), str(r.get("runner", ""))),
+                              {"compared": 0, "passed": 0, "failed": [], "other": set()})
+        if r.get("passed") is None:
+            g["other"].add(f"{r.get('status', '-')}: {r.get('reason', '')}".strip(": "))
+        else:
+            g["compared"] += 1
+            g["passed"] += r.get("passed") is True
+            if r.get("passed") is False:
+                g["failed"].append(str(r.get("signal", "")))
+    summary = []
+    for (experiment, runner), g in groups.items():
+        verdict = ("-" if not g["compared"] else "PASS" if g["passed"] == g["compared"] else "FAIL")
+        summary.append([experiment, runner, f"{g['passed']} / {g['compared']}", ", ".join(g["failed"]),
+                        "; ".join(sorted(g["other"]))[:300], verdict])
+    parts.append(_table(["experiment", "runner", "signals inside the funnel", "failing signals",
+                         "not compared (reason)", "verdict"], summary, "validation-rows", verdict_col="verdict"))
     wanted = ("experiment", "runner", "signal", "verdict", "status", "max_error", "max_error_rel", "points_outside",
               "tol_y", "reason", "run_wall_time")
     shown = []
     for r in rows:
         verdict = {True: "PASS", False: "FAIL"}.get(r.get("passed"), str(r.get("status", "-")))
         shown.append({k: (verdict if k == "verdict" else r.get(k, "")) for k in wanted if k == "verdict" or k in r})
-    parts.append(_dict_table(shown, "validation-rows", verdict_col="verdict"))
+    failing = [row for row in shown if row.get("verdict") == "FAIL"]
+    if failing:
+        parts.append("<h4>Failing signals</h4>" + _dict_table(failing, verdict_col="verdict"))
+    parts.append(f"<details><summary>all {len(shown)} rows</summary>"
+                 f"{_dict_table(shown, 'validation-all-rows', verdict_col='verdict')}</details>")
     embedded = 0
     for r in rows:
         plot = r.get("plot")
@@ -1049,8 +1072,6 @@ def _page(quick, found, images, extra_ride, checks, ext, run_times, section_time
     import datetime
 
     import elevator_sway as es
-
-    from .figures import png_base64  # noqa: F401 - figures already rendered; import keeps the dependency visible
 
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     tally = {s: sum(f.status == s for f in found) for s in ("PASS", "FAIL", "N/A")}
