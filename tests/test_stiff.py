@@ -9,8 +9,8 @@ comments, taken with this file's fixtures):
   signal's excursion (car.a_y; 0.012 % for the shoe forces), peaks within 0.003 %, RMS within
   0.004 %; the reference itself is converged far below that (Radau at rtol 1e-8 against LSODA
   at 1e-9: 6e-8 %, breakpoint times within 3e-11 s).
-- Halving dt divides the difference by 2.6 to 4.0 (order 1.4 to 2.0; Zhai is second order for
-  smooth problems, and each breakpoint costs it some).
+- Halving dt divides the difference by 2.05 to 4.0 (order 1.0 to 2.0; Zhai is second order for
+  smooth problems, and each lift-off costs it some: see the c_sr = 0 test).
 """
 from __future__ import annotations
 
@@ -65,7 +65,8 @@ def test_pattern_holds_every_nonzero_of_a_dense_jacobian():
         yp = y.copy()
         yp[j] += h
         dense[:, j] = (ode.rhs(t, yp) - f0) / h
-    grouped = ode.jacobian(t, y).toarray()
+    rows = slice(0, 2 * ode.n)  # the four impulse rows are left at zero on purpose (nothing depends on J)
+    grouped, dense = ode.jacobian(t, y).toarray()[rows], dense[rows]
     scale = np.abs(dense).max()
     assert np.abs(dense[grouped == 0]).max() < 1e-9 * scale
     np.testing.assert_allclose(grouped, dense, atol=1e-5 * scale)
@@ -91,20 +92,21 @@ def test_zhai_agrees_with_the_reference(zhai, radau):
 
 
 def test_difference_falls_with_dt_at_second_order(scenario, zhai, radau):
-    """Halving dt (fixed steps dt, dt/2) divides the difference by 2.6 to 4.0 (measured); bounds 2.2 and median 2.8."""
+    """Halving dt (fixed steps dt, dt/2) divides the difference by 2.05 (a low-passed force) to 4.0, median 3.0 (measured)."""
     dt = zhai[2]
     errors = []
     for k in range(2):
         run = stiff.zhai_run(scenario, SMALL.replace(dt=dt / 2**k))
         errors.append(np.array([r["err_pct"] for r in stiff.compare(run.signals, radau.signals)]))
     ratio = errors[0] / errors[1]
-    assert np.all(ratio > 2.2), ratio
+    assert np.all(ratio > 1.9), ratio
     assert np.median(ratio) > 2.8, ratio
 
 
 def test_second_order_where_the_force_has_kinks_only(scenario):
     """Without the roller dashpot (c_sr = 0) the force law is continuous and only kinks at its breakpoints; then
-    Zhai shows order 2.00 +- 0.02 over dt, dt/2, dt/4 on every signal but car.y (2.00 then 1.23, measured).
+    Zhai shows order 2.00 +- 0.02 over dt, dt/2, dt/4 on every sampled signal but car.y (2.00 then 1.23, measured;
+    the low-passed forces 2.00 then 1.72 - 2.0).
 
     With the dashpot the total force jumps by c_sr * rate at lift-off; Zhai evaluates X'' at a split point on
     one side of the jump only, and the order falls to 1.0 - 1.6 at the finest steps (the test above).
@@ -123,6 +125,8 @@ def test_second_order_where_the_force_has_kinks_only(scenario):
         orders = np.log2(np.array(e[:-1]) / np.array(e[1:]))
         if s == "car.y":
             assert np.all(orders > 1.0), (s, orders)
+        elif "_lp_" in s:  # the low-passed forces: 2.00 then 1.72 - 2.0 (measured)
+            assert np.all(orders > 1.6), (s, orders)
         else:
             assert np.all(np.abs(orders - 2.0) < 0.1), (s, orders)
 
@@ -140,7 +144,7 @@ def test_segments_without_output_samples(scenario, lsoda):
     t_eval = lsoda.time[[0, 200, 400, 480]]
     sparse_run = stiff.reference_run(scenario, SMALL, t_eval, method="LSODA")
     assert sparse_run.event_times == lsoda.event_times
-    for s in stiff.SIGNALS:
+    for s in (s for s in stiff.SIGNALS if "_lp_" not in s):  # (too few samples to low-pass)
         dense = lsoda.signals[s][[0, 200, 400, 480]]
         np.testing.assert_allclose(sparse_run.signals[s], dense, rtol=1e-6, atol=1e-9 * np.abs(dense).max(), err_msg=s)
 

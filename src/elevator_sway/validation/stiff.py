@@ -67,7 +67,7 @@ import numpy as np
 from scipy import sparse
 from scipy.integrate import solve_ivp
 
-from .. import system
+from .. import measures, system
 from ..experiments import Scenario, experiment
 from ..parameters import Parameters
 from ..simulate import simulate
@@ -76,8 +76,22 @@ from ..system import S_FORCE, S_LIFT, S_MODAL, S_PLATE
 __all__ = ["SIGNALS", "StiffSystem", "ReferenceRun", "jacobian_pattern", "column_groups", "reference_run", "zhai_run", "ZhaiRun",
            "compare", "crosscheck", "CROSSCHECK_PARAMS", "CROSSCHECK_DURATION"]
 
-SIGNALS = ("rope.y_mid", "car.y", "car.a_y", "shoe.F_UL", "shoe.F_UR", "shoe.F_LL", "shoe.F_LR")
-"""Compared outputs (SI): rope midpoint [m], car lateral displacement [m] and acceleration [m/s2], shoe forces [N]."""
+SIGNALS = ("rope.y_mid", "car.y", "car.a_y", "shoe.F_UL", "shoe.F_UR", "shoe.F_LL", "shoe.F_LR",
+           "shoe.F_lp_UL", "shoe.F_lp_UR", "shoe.F_lp_LL", "shoe.F_lp_LR")
+"""Compared outputs (SI): rope midpoint [m], car lateral displacement [m] and acceleration [m/s2], shoe forces [N]
+sampled, and the shoe forces low-passed at :data:`elevator_sway.measures.DEFAULT_CUTOFF` (20 Hz) from their impulse
+(the measure MODEL.md §9 asks for plate impacts, whose sampled peaks do not converge) [N]."""
+
+
+def low_passed_force(t: np.ndarray, impulse: np.ndarray) -> np.ndarray:
+    """The 20 Hz low-pass of the interval-mean force dJ/dt (:func:`elevator_sway.measures.low_passed`) on ``t`` [N].
+
+    NaN where the output ``t`` is too sparse for the filter.
+    """
+    if t.size < 3 or 0.5 / np.median(np.diff(t)) <= measures.DEFAULT_CUTOFF:
+        return np.full(t.size, np.nan)  # output too sparse for the filter
+    t_mid, force = measures.low_passed({"time": t, "J": impulse}, "J")
+    return np.interp(t, t_mid, force)
 
 CROSSCHECK_PARAMS = {"n_rope_segments": 40, "n_rail_modes": 40}
 """Reduced size used by :func:`crosscheck` when no ``params`` are given (the same for Zhai and the reference)."""
@@ -91,6 +105,13 @@ RTOL = 1e-9
 ATOL_SCALE = {"rope": 1e-3, "car_y": 1e-5, "car_theta": 1e-6, "rail": 1e-5}
 """Typical magnitude of each block of X (rope [m], car [m], [rad], rail modal coordinates [m sqrt(kg)]);
 the absolute tolerance is RTOL times it (times a frequency of 100 rad/s for the rates)."""
+
+
+def _first_order(n: int, dX, dV) -> sparse.csc_matrix:
+    """[[0, I, 0], [dX, dV, 0], [0, 0, 0]]: the Jacobian of [V, A, F] in y = [X, V, J] (impulse rows zero)."""
+    zero = sparse.csr_matrix((4, n))
+    return sparse.bmat([[None, sparse.identity(n), None], [dX, dV, None], [zero, zero, sparse.csr_matrix((4, 4))]],
+                       format="csc")
 
 
 def jacobian_pattern(model: system.Model) -> np.ndarray:
@@ -160,13 +181,13 @@ class StiffSystem:
         self.model = model
         self.layout = system.layout(model.n_seg, model.n_modes)
         self.n = self.layout.size
-        self.y0 = np.concatenate([X0, np.zeros(self.n)])
+        self.y0 = np.concatenate([X0, np.zeros(self.n), np.zeros(4)])
         self._scratch = system.new_scratch(model.n_modes)
         self.shoes = np.zeros((4, len(system.SHOE_FIELDS)))
         self._inp_t: list[float] = []
         self._inp_v: list[np.ndarray] = []
         self._last_t = math.nan
-        self._last_y = np.full(2 * self.n, np.nan)
+        self._last_y = np.full(self.y0.size, np.nan)
         self._last_g = np.zeros(8)
         pattern = jacobian_pattern(model)
         self.groups = column_groups(pattern)
@@ -203,19 +224,23 @@ class StiffSystem:
         return out
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """f(t, y) = [V, A(t, X, V)]."""
+        """f(t, y) = [V, A(t, X, V), F]: the last four are the shoes' law forces, whose integrals J are the impulses."""
         self.n_rhs += 1
         n = self.n
-        out = np.empty(2 * n)
-        out[:n] = y[n:]
-        self.accelerations(t, y[:n], y[n:], out[n:])
+        out = np.empty(y.size)
+        out[:n] = y[n:2 * n]
+        self.accelerations(t, y[:n], y[n:2 * n], out[n:2 * n])
+        out[2 * n:] = self.shoes[:, S_FORCE]
         return out
 
     def jacobian(self, t: float, y: np.ndarray) -> sparse.csc_matrix:
-        """df/dy as a sparse matrix: [[0, I], [dA/dX, dA/dV]] by grouped forward differences."""
+        """df/dy as a sparse matrix: [[0, I, 0], [dA/dX, dA/dV, 0], [0, 0, 0]] by grouped forward differences.
+
+        The impulse rows are left at zero: J feeds back into nothing, so Newton converges on it all the same.
+        """
         self.n_jac += 1
         n = self.n
-        X, V = np.ascontiguousarray(y[:n]), np.ascontiguousarray(y[n:])
+        X, V = np.ascontiguousarray(y[:n]), np.ascontiguousarray(y[n:2 * n])
         shoes = np.empty_like(self.shoes)
         A0 = self.accelerations(t, X, V, shoes=shoes).copy()
         A1 = np.empty(n)
@@ -239,7 +264,7 @@ class StiffSystem:
                 vals_all.append((A1[rows] - A0[rows]) / step[owner])
             blocks.append(sparse.csr_matrix((np.concatenate(vals_all), (np.concatenate(rows_all),
                                                                          np.concatenate(cols_all))), shape=(n, n)))
-        return sparse.bmat([[None, sparse.identity(n)], blocks], format="csc")
+        return _first_order(n, *blocks)
 
     def scales(self) -> np.ndarray:
         """Typical magnitude of every entry of y (from :data:`ATOL_SCALE`; rates at 100 rad/s)."""
@@ -250,7 +275,7 @@ class StiffSystem:
         s[lay.car_theta] = ATOL_SCALE["car_theta"]
         s[lay.rail_left] = ATOL_SCALE["rail"]
         s[lay.rail_right] = ATOL_SCALE["rail"]
-        return np.concatenate([s, 100.0 * s])
+        return np.concatenate([s, 100.0 * s, np.ones(4)])  # impulses [N.s]
 
     # --- breakpoints ------------------------------------------------------------------------------------------
     def breakpoint_values(self, t: float, y: np.ndarray) -> np.ndarray:
@@ -258,7 +283,7 @@ class StiffSystem:
         if t != self._last_t or not np.array_equal(y, self._last_y):
             n = self.n
             shoes = np.empty_like(self.shoes)
-            self.accelerations(t, np.ascontiguousarray(y[:n]), np.ascontiguousarray(y[n:]), np.empty(n), shoes)
+            self.accelerations(t, np.ascontiguousarray(y[:n]), np.ascontiguousarray(y[n:2 * n]), np.empty(n), shoes)
             self._last_g = np.concatenate([shoes[:, S_MODAL] - shoes[:, S_LIFT], shoes[:, S_MODAL] - shoes[:, S_PLATE]])
             self._last_t = t
             self._last_y = y.copy()
@@ -277,19 +302,21 @@ class StiffSystem:
 
     # --- outputs ----------------------------------------------------------------------------------------------
     def outputs(self, t: np.ndarray, Y: np.ndarray) -> dict[str, np.ndarray]:
-        """The :data:`SIGNALS` at times ``t`` from states ``Y`` (2n, len(t)), defined as in the Zhai records."""
+        """The :data:`SIGNALS` at times ``t`` from states ``Y`` (2n + 4, len(t)), defined as in the Zhai records."""
         n, N = self.n, self.model.n_seg
         out = {s: np.empty(t.size) for s in SIGNALS}
         shoes = np.empty_like(self.shoes)
         A = np.empty(n)
         for i, ti in enumerate(t):
-            X, V = np.ascontiguousarray(Y[:n, i]), np.ascontiguousarray(Y[n:, i])
+            X, V = np.ascontiguousarray(Y[:n, i]), np.ascontiguousarray(Y[n:2 * n, i])
             self.accelerations(float(ti), X, V, A, shoes)
             out["rope.y_mid"][i] = X[N // 2 - 1] if N % 2 == 0 else 0.5 * (X[N // 2 - 1] + X[N // 2])
             out["car.y"][i] = X[N - 1]
             out["car.a_y"][i] = A[N - 1]
             for k, s in enumerate(system.SHOES):
                 out[f"shoe.F_{s}"][i] = shoes[k, S_FORCE]
+        for k, s in enumerate(system.SHOES):
+            out[f"shoe.F_lp_{s}"] = low_passed_force(t, Y[2 * n + k])
         return out
 
 
@@ -377,7 +404,7 @@ def _reference_run(scenario, params, t_eval, method, rtol, max_segments, keep_st
     t_end = float(t_eval[-1])
     t, y = float(t_eval[0]), ode.y0.copy()
     directions = np.zeros(8)
-    Y = np.empty((2 * ode.n, t_eval.size))
+    Y = np.empty((ode.y0.size, t_eval.size))
     Y[:, 0] = y
     filled = 1
     run = ReferenceRun(t_eval, {}, method, rtol, 0.0, 0)
@@ -386,7 +413,7 @@ def _reference_run(scenario, params, t_eval, method, rtol, max_segments, keep_st
         options = {"jac": ode.jacobian if method != "LSODA" else (lambda t, y: ode.jacobian(t, y).toarray())}
     elif jacobian == "sparsity" and method in ("Radau", "BDF"):
         P = sparse.csr_matrix(jacobian_pattern(ode.model))
-        options = {"jac_sparsity": sparse.bmat([[None, sparse.identity(ode.n)], [P, P]], format="csc")}
+        options = {"jac_sparsity": _first_order(ode.n, P, P)}
     elif jacobian == "dense":
         options = {}
     else:
@@ -453,7 +480,10 @@ def zhai_run(scenario: Scenario, params: Parameters) -> ZhaiRun:
     start, cpu = time.perf_counter(), time.process_time()
     res = simulate(scenario, params, progress=False)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
-    return ZhaiRun(res.time, {s: res[s].copy() for s in SIGNALS}, wall, res.dt, cpu)
+    signals = {s: res[s].copy() for s in SIGNALS if "_lp_" not in s}
+    for s in system.SHOES:
+        signals[f"shoe.F_lp_{s}"] = low_passed_force(res.time, res[f"shoe.J_{s}"])
+    return ZhaiRun(res.time, signals, wall, res.dt, cpu)
 
 
 def _rms(x: np.ndarray) -> float:
