@@ -30,10 +30,10 @@ def main() -> None:
     print(f"Zhai against {out['name']}; n_rope_segments = {params.n_rope_segments}, n_rail_modes = {params.n_rail_modes}")
     for case in args.cases:
         print(f"\n{case}")
-        print(f"  {'signal':<11}{'peak Zhai':>12}{'peak ref':>12}{'diff %':>9}{'RMS Zhai':>12}{'RMS ref':>12}{'diff %':>9}"
+        print(f"  {'signal':<13}{'peak Zhai':>12}{'peak ref':>12}{'diff %':>9}{'RMS Zhai':>12}{'RMS ref':>12}{'diff %':>9}"
               f"{'max|d| %':>10}")
         for r in (r for r in out["rows"] if r["case"] == case):
-            print(f"  {r['signal']:<11}{r['peak_zhai']:>12.5g}{r['peak_ref']:>12.5g}{r['peak_diff_pct']:>+9.4f}"
+            print(f"  {r['signal']:<13}{r['peak_zhai']:>12.5g}{r['peak_ref']:>12.5g}{r['peak_diff_pct']:>+9.4f}"
                   f"{r['rms_zhai']:>12.5g}{r['rms_ref']:>12.5g}{r['rms_diff_pct']:>+9.4f}{r['err_pct']:>10.4f}")
         conv = [c for c in out["convergence"] if c["case"] == case]
         dts = sorted({c["dt"] for c in conv}, reverse=True)

@@ -39,8 +39,13 @@ LSODA, mostly in its Adams mode, needs a seventh of Radau's right-hand-side call
 re-forms its Jacobian at every restart and change of mode. The full size (200 segments, 138 modes)
 takes Radau 47 s and LSODA 40 s for those 7 s; the Zhai solver 0.015 s.
 
-Findings: at its default step Zhai agrees with the reference to 0.001 - 0.2 % of a signal's excursion
-(pointwise; up to 0.5 % for car.a_y) and to 0.1 % in peaks and RMS, and the difference falls at order 2 while the step is coarse.
+Findings (benchmarks/stiff_crosscheck.py, 12 s of stationary-bottom and up-5): at its default step Zhai
+agrees with the reference to 0.001 - 0.35 % of a signal's excursion pointwise and 0.15 % in peaks and
+RMS at 40 segments and 40 modes. At the full size the retainer-plate impacts of the upper shoes are
+stiffer (138 modes) and the sampled impact peaks differ by up to 8 % (car.a_y 7 %, pointwise 13 %),
+falling at order 1 - 2 with dt; their 20 Hz low-passed forces agree to 0.4 % in peak and 0.01 % in
+RMS (the raw peaks of MODEL.md §9 that do not converge, the low-passed ones that do); and the
+difference falls at order 2 while the step is coarse.
 It falls more slowly (order 1 - 1.6) at the finest steps because the roller dashpot switches off at
 lift-off (the total force jumps by c_sr times the approach rate, MODEL.md §4): at a split point
 Zhai takes the acceleration from whichever side of the jump the interpolated crossing lands on and
