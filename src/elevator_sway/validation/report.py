@@ -910,9 +910,10 @@ def _validation_section(ext: External | None) -> str:
     groups: dict[tuple, dict] = {}
     for r in rows:
         g = groups.setdefault((str(r.get("experiment", "")), str(r.get("runner", ""))),
-                              {"compared": 0, "passed": 0, "failed": [], "other": set()})
-        if r.get("passed") is None:
-            g["other"].add(f"{r.get('status', '-')}: {r.get('reason', '')}".strip(": "))
+                              {"compared": 0, "passed": 0, "failed": [], "other": {}})
+        if r.get("passed") is None:  # count per status, keep the first reason as the example
+            count, first = g["other"].get(str(r.get("status", "-")), (0, str(r.get("reason", ""))))
+            g["other"][str(r.get("status", "-"))] = (count + 1, first)
         else:
             g["compared"] += 1
             g["passed"] += r.get("passed") is True
@@ -922,7 +923,8 @@ def _validation_section(ext: External | None) -> str:
     for (experiment, runner), g in groups.items():
         verdict = ("-" if not g["compared"] else "PASS" if g["passed"] == g["compared"] else "FAIL")
         summary.append([experiment, runner, f"{g['passed']} / {g['compared']}", ", ".join(g["failed"]),
-                        "; ".join(sorted(g["other"]))[:300], verdict])
+                        "; ".join(f"{n} {status} (e.g. {first})" if first else f"{n} {status}"
+                                  for status, (n, first) in g["other"].items()), verdict])
     parts.append(_table(["experiment", "runner", "signals inside the funnel", "failing signals",
                          "not compared (reason)", "verdict"], summary, "validation-rows", verdict_col="verdict"))
     wanted = ("experiment", "runner", "signal", "verdict", "status", "max_error", "max_error_rel", "points_outside",
