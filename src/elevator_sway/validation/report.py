@@ -985,7 +985,9 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
         if duration is not None:
             few["duration"] = duration
         fmu_dir = Path(__file__).resolve().parents[3] / "build" / "fmu"  # the source tree's FMUs, wherever we run
-        parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck", dict(few)),
+        # quick: the FE model needs about 8 ms of CPU per simulated ms, so it gets 3 s to finish in its limit
+        fe = dict(few, **({"duration": 3.0} if quick and crosscheck_duration is None else {}))
+        parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck", fe),
                  ("stiff", "stiff-solver cross-check", "elevator_sway.validation.stiff", "crosscheck",
                   dict(few, **({"refinements": 0} if quick else {}))),
                  ("validate", "validation", "elevator_sway.validation.validate", "run_validation",
