@@ -57,11 +57,3 @@ class BuildingSway(SafeSlave):
 
     def advance(self, t, h):
         return self.component.step(t, h, self.values["ground.a"], self.values["wind.F"])
-
-    def component_state(self):
-        return self.component.get_state() if self.component is not None else {}
-
-    def restore_component_state(self, arrays):
-        if self.component is None:
-            self.initialise()
-        self.component.set_state(arrays)

@@ -57,11 +57,3 @@ class ElevatorDrive(SafeSlave):
 
     def advance(self, t, h):
         return self.component.step(t, h)
-
-    def component_state(self):
-        return self.component.get_state() if self.component is not None else {}
-
-    def restore_component_state(self, arrays):
-        if self.component is None:
-            self.initialise()
-        self.component.set_state(arrays)

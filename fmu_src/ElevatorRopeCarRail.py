@@ -93,11 +93,3 @@ class ElevatorRopeCarRail(SafeSlave):
         result = {name: out[name] for name in ELEVATOR_OUTPUTS}
         result["solver.dt"] = self.component.last_dt
         return result
-
-    def component_state(self):
-        return self.component.get_state() if self.component is not None else {}
-
-    def restore_component_state(self, arrays):
-        if self.component is None:
-            self.initialise()
-        self.component.set_state(arrays)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import tempfile
 import time as _time
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +22,29 @@ from .experiments import Scenario, experiment
 from .parameters import Parameters
 from .solver import COLUMNS, K_NSTEPS, UNITS, Solver
 
-__all__ = ["simulate", "simulate_to_csv", "Result"]
+__all__ = ["simulate", "simulate_to_csv", "Result", "atomic_csv"]
+
+
+@contextmanager
+def atomic_csv(path: str | os.PathLike, columns: list[str]):
+    """Write a CSV atomically: yields a text file (header row already written) under a temporary name beside
+    ``path``, renamed to ``path`` when the block ends normally and removed when it raises, so no truncated
+    file ever appears under the final name. The file gets the mode a plain ``open()`` would give it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600
+        with os.fdopen(fd, "w") as fh:
+            fh.write(",".join(columns) + "\n")
+            yield fh
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 @dataclass
@@ -83,22 +106,9 @@ class Result:
 
     def save_csv(self, path: str | os.PathLike) -> Path:
         """Write all columns to ``path`` (header row of names, SI units); atomic (temp file, then rename)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
-        try:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the mode a plain open() would
-            with os.fdopen(fd, "w") as fh:
-                fh.write(",".join(self.columns) + "\n")
-                np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        with atomic_csv(path, self.columns) as fh:
+            np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")
+        return Path(path)
 
     def plot(self, path: str | os.PathLike | None = None):
         """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16)."""
@@ -196,14 +206,9 @@ def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "station
     high = solver.initial_record.copy()
     low = solver.initial_record.copy()
     bar = _progress_bar(scenario, progress)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
     written = 1
     try:
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(",".join(COLUMNS) + "\n")
+        with atomic_csv(path, COLUMNS) as fh:
             np.savetxt(fh, solver.initial_record[None, :], delimiter=",", fmt="%.9g")
             while solver.time < scenario.duration - 0.5 * params.output_interval:
                 rows = solver.run(min(scenario.duration, solver.time + piece), scenario.inputs)
@@ -215,11 +220,6 @@ def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "station
                 written += rows.shape[0]
                 if bar is not None:
                     bar.update(round(piece, 3))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     finally:
         if bar is not None:
             bar.close()

@@ -420,21 +420,7 @@ class Solver:
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
             self._check_inputs(t, inputs)
             records = np.empty((n // record_every + 1, N_COLS))
-            try:
-                status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                               inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
-                                               p.zhai_split_min, p.zhai_ratio_power, records)
-            except ZeroDivisionError:
-                raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
-                                      "the state or the inputs left the model's range") from None
-            self.shoes[...] = shoes
-            out.append(records[:n_rec])
-            if status != STATUS_OK:
-                what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
-                raise DivergenceError(
-                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {dt:g} s "
-                    f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
-                    "the inputs")
+            self._advance_chunk(n, dt, inputs, record_every, records, out)
             done += n
             if on_chunk is not None:
                 on_chunk(self.time)
@@ -463,7 +449,6 @@ class Solver:
         self.carry[K_T0] = t0
         self.carry[K_STEPS] = 0.0
         self.carry[K_DT] = dt
-        p = self.params
         done = 0
         row = np.empty((1, N_COLS))
         while done < n_total:
@@ -476,22 +461,32 @@ class Solver:
                 self._check_inputs(t[[0, -1]], inputs[[0, -1]])
             elif check_ends_only is not None:
                 self._check_inputs(t, inputs)
-            try:
-                status, _, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                           inputs, n, self.model, p.zhai_psi, p.zhai_phi, p.zhai_split_min,
-                                           p.zhai_ratio_power, row)
-            except ZeroDivisionError:
-                raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
-                                      "the state or the inputs left the model's range") from None
-            self.shoes[...] = shoes
-            if status != STATUS_OK:
-                what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
-                raise DivergenceError(
-                    f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {dt:g} s "
-                    f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
-                    "the inputs")
+            self._advance_chunk(n, dt, inputs, n, row)
             done += n
         return row[0].copy()
+
+    def _advance_chunk(self, n: int, dt: float, inputs: np.ndarray, record_every: int, records: np.ndarray,
+                       out: list | None = None) -> int:
+        """Run the kernel for ``n`` steps; returns the rows recorded. Raises DivergenceError on a bad status
+        (after appending the good rows to ``out``)."""
+        p = self.params
+        try:
+            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
+                                           inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
+                                           p.zhai_split_min, p.zhai_ratio_power, records)
+        except ZeroDivisionError:
+            raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
+                                  "the state or the inputs left the model's range") from None
+        self.shoes[...] = shoes
+        if out is not None:
+            out.append(records[:n_rec])
+        if status != STATUS_OK:
+            what = "non-finite" if status == STATUS_NONFINITE else "beyond physical bounds"
+            raise DivergenceError(
+                f"the integration diverged ({what} state) near t = {self.time:.4f} s with dt = {dt:g} s "
+                f"(stability bound {self.dt_max:.4g} s, set by the {self.dt_limiter}); reduce dt or check "
+                "the inputs")
+        return n_rec
 
     def get_state(self) -> dict[str, np.ndarray]:
         """A copy of the complete internal state (for checkpoints and FMU state)."""

@@ -15,7 +15,6 @@ import io
 import math
 import os
 import shutil
-import tempfile
 import time as _time
 from pathlib import Path
 from typing import Any
@@ -24,7 +23,7 @@ import numpy as np
 
 from ..experiments import experiment
 from ..parameters import Parameters
-from ..simulate import Result
+from ..simulate import Result, atomic_csv
 from ..solver import COLUMNS
 from .components import ELEVATOR_OUTPUTS
 from .ssp import COMPONENTS, CONNECTIONS, experiment_parameters
@@ -414,10 +413,8 @@ def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-botto
         high, low = cs.initial_row.copy(), cs.initial_row.copy()
         written = 1
         bar = _bar(scenario, n_steps, progress)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
         try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(",".join(COLUMNS) + "\n")
+            with atomic_csv(path, COLUMNS) as fh:
                 np.savetxt(fh, cs.initial_row[None, :], delimiter=",", fmt="%.9g")
                 while cs.k < n_steps:
                     n = min(1000 * every, n_steps - cs.k)
@@ -430,12 +427,6 @@ def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-botto
                     written += rows.shape[0]
                     if bar is not None:
                         bar.update(n)
-            os.chmod(tmp, 0o644)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
         finally:
             if bar is not None:
                 bar.close()

@@ -78,7 +78,8 @@ class SafeSlave(Fmi2Slave):
       called at the end of initialisation mode. Raise to refuse (the message is logged, the instance fails).
     - ``preview(self)``: optional; the outputs from the values set so far, when read in initialisation mode.
     - ``advance(self, t, h)``: one communication step; return a dict of output values.
-    - ``component_state(self)`` / ``restore_component_state(self, arrays)``: the component's arrays.
+    - ``component_state(self)`` / ``restore_component_state(self, arrays)``: the component's arrays; the
+      defaults use ``self.component.get_state()`` / ``set_state()``.
     """
 
     def __init__(self, **kwargs: Any) -> None:
@@ -233,10 +234,15 @@ class SafeSlave(Fmi2Slave):
         """Compute the outputs from the current values during initialisation mode (default: nothing)."""
 
     def component_state(self) -> dict[str, np.ndarray]:
-        return {}
+        """The arrays of ``self.component`` (its ``get_state()``), {} before initialisation."""
+        component = getattr(self, "component", None)
+        return component.get_state() if component is not None else {}
 
     def restore_component_state(self, arrays: dict[str, np.ndarray]) -> None:
-        pass
+        """Rebuild ``self.component`` from the restored values if needed, then restore its arrays."""
+        if getattr(self, "component", None) is None:
+            self.initialise()
+        self.component.set_state(arrays)
 
     # ---- FMU state -----------------------------------------------------------------------------------------
     def _get_fmu_state(self) -> dict[str, Any]:
