@@ -105,7 +105,12 @@ class ElevatorComponent:
         return cached
 
     def check_inputs(self, u: np.ndarray) -> None:
-        """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take."""
+        """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take.
+
+        The same rules as :meth:`elevator_sway.solver.Solver._check_inputs` (finite, inside the hoistway,
+        |a| < g, below the rope's critical speed) on one row of Python floats: that one works on arrays and
+        costs several times more, once per communication step.
+        """
         p = self.params
         u = [float(x) for x in u]
         if not math.isfinite(sum(u)):
