@@ -1,9 +1,7 @@
 """Command line (cli.py): ``elevator-sway run`` writes the contract CSV and a PNG, prints the peaks, refuses bad input."""
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import os
 import re
 import shutil
@@ -16,7 +14,8 @@ import numpy as np
 import pytest
 
 import elevator_sway as es
-from elevator_sway import cli, solver
+from elevator_sway import solver
+from helpers import run_main
 
 SHOES = ("UL", "UR", "LL", "LR")
 # the public contract (../shared/contract/check_contract.py): these columns, in this order, start the CSV
@@ -26,16 +25,6 @@ ALL_EXPERIMENTS = (["stationary-bottom", "stationary-middle", "stationary-top", 
                    + [f"table2-{c}-{d}" for c in range(1, 11) for d in ("up", "down")])
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
-
-def run_main(args: list[str]) -> tuple[int, str, str]:
-    """Call ``cli.main(args)`` in-process; returns (exit code, stdout, stderr); argparse exits count too."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = cli.main(args)
-        except SystemExit as e:
-            rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
-    return rc, out.getvalue(), err.getvalue()
 
 
 def read_csv(path: Path) -> tuple[list[str], np.ndarray]:

@@ -12,6 +12,7 @@ import elevator_sway as es
 from elevator_sway import measures
 from elevator_sway.fmu.master import CosimError, FMUInstance, cosimulate
 from elevator_sway.parameters import parameter_table
+from helpers import drive_swayed, test_sway
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy import read_model_description  # noqa: E402
@@ -219,32 +220,25 @@ def test_reset_clears_the_error_and_reruns_bit_identically(fmu_dir):
 
 
 # ---- state and instances ----------------------------------------------------------------------------------------
-def _drive(e, k0, k1, read, write):
-    out = []
-    for k in range(k0, k1):
-        t = k * 0.01
-        write([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])
-        e.do_step(t, 0.01)
-        out.append(read())
-    return np.array(out)
+
 
 
 def test_fmu_state_save_restore_and_serialise_are_exact(fmu_dir):
     with _elevator(fmu_dir) as e:
         read = e.reader(("rope.y_mid", "shoe.F_UL", "plate.gap_LL", "shoe.J_UR"))
         write = e.writer(("building.y_roof", "building.v_roof"))
-        _drive(e, 0, 150, read, write)
+        drive_swayed(e, 0, 150, read, write)
         state = e.fmu.getFMUstate()
-        ahead = _drive(e, 150, 300, read, write)
+        ahead = drive_swayed(e, 150, 300, read, write)
         e.fmu.setFMUstate(state)
-        again = _drive(e, 150, 300, read, write)
+        again = drive_swayed(e, 150, 300, read, write)
         assert np.array_equal(ahead, again)
         blob = e.fmu.serializeFMUstate(state)
         assert bytes(blob[:2]) == b"PK"  # an npz archive, not a pickle
         e.fmu.freeFMUstate(state)
         restored = e.fmu.deSerializeFMUstate(blob)
         e.fmu.setFMUstate(restored)
-        assert np.array_equal(_drive(e, 150, 300, read, write), ahead)
+        assert np.array_equal(drive_swayed(e, 150, 300, read, write), ahead)
 
 
 def test_two_instances_in_one_process_are_independent(fmu_dir):
@@ -256,7 +250,7 @@ def test_two_instances_in_one_process_are_independent(fmu_dir):
         for k in range(200):  # interleaved
             for e, w, r, out in ((a, wa, ra, out_a), (b, wb, rb, out_b), (c, wc, rc, out_c)):
                 t = k * 0.01
-                w([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])
+                w(test_sway(t))
                 e.do_step(t, 0.01)
                 out.append(r())
         assert np.array_equal(out_a, out_c)  # same inputs, same outputs, bit for bit

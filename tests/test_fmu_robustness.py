@@ -16,6 +16,7 @@ from hypothesis import strategies as st
 from elevator_sway.fmu.master import Cosimulation, FMUInstance, cosimulate, cosimulate_to_csv
 from elevator_sway.fmu.ssp import SSPError, read_parameter_set
 from elevator_sway.parameters import parameter_table
+from helpers import drive_swayed, test_sway
 
 pytest.importorskip("fmpy")
 FMI_OK, FMI_WARNING, FMI_ERROR = 0, 1, 3
@@ -105,20 +106,13 @@ def test_fuzzing_hit_several_error_paths():
     assert len(SEEN["parameter"]) >= 2 and len(SEEN["input"]) >= 2
 
 
-def _drive(e, n, read, write, k0=0):
-    out = []
-    for k in range(k0, k0 + n):
-        t = k * 0.01
-        write([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])
-        e.do_step(t, 0.01)
-        out.append(read())
-    return np.array(out)
+
 
 
 def test_sixteen_instances_in_one_process_equal_one_alone(fmu_dir):
     with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "alone") as e:
         e.initialise(0.0)
-        alone = _drive(e, 100, e.reader(OUTPUTS), e.writer(("building.y_roof", "building.v_roof")))
+        alone = drive_swayed(e, 0, 100, e.reader(OUTPUTS), e.writer(("building.y_roof", "building.v_roof")))
     insts = [FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", f"i{j}") for j in range(16)]
     try:
         for inst in insts:
@@ -128,7 +122,7 @@ def test_sixteen_instances_in_one_process_equal_one_alone(fmu_dir):
         for k in range(100):  # interleaved step by step
             t = k * 0.01
             for inst, (r, w), out in zip(insts, rw, outs):
-                w([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])
+                w(test_sway(t))
                 inst.do_step(t, 0.01)
                 out.append(r())
     finally:
@@ -149,7 +143,7 @@ with FMUInstance(sys.argv[1], "child") as e:
     out = []
     for k in range(100):
         t = k * 0.01
-        w([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])
+        w([0.1 * math.sin(1.5 * t), 0.15 * math.cos(1.5 * t)])  # helpers.test_sway
         e.do_step(t, 0.01)
         out.append(r())
 np.save(sys.argv[2], np.array(out))
@@ -159,7 +153,7 @@ np.save(sys.argv[2], np.array(out))
 def test_sixteen_instances_in_parallel_processes_equal_one_alone(fmu_dir, tmp_path):
     with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "alone") as e:
         e.initialise(0.0)
-        alone = _drive(e, 100, e.reader(OUTPUTS), e.writer(("building.y_roof", "building.v_roof")))
+        alone = drive_swayed(e, 0, 100, e.reader(OUTPUTS), e.writer(("building.y_roof", "building.v_roof")))
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     procs = [subprocess.Popen([sys.executable, "-c", _CHILD, str(fmu_dir / "ElevatorRopeCarRail.fmu"),
                                str(tmp_path / f"p{j}.npy")], env=env, stderr=subprocess.PIPE) for j in range(16)]

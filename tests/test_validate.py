@@ -7,9 +7,7 @@ reference case.
 """
 from __future__ import annotations
 
-import contextlib
 import csv
-import io
 import json
 import shutil
 import subprocess
@@ -21,8 +19,8 @@ import numpy as np
 import pytest
 
 import elevator_sway as es
-from elevator_sway import cli
 from elevator_sway.validation import funnel, reference, validate
+from helpers import run_main
 
 pyfunnel = pytest.importorskip("pyfunnel")
 
@@ -30,14 +28,7 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 SMOOTH = ("rope.y_mid", "car.y", "car.theta", "rope.F_car")
 
 
-def run_main(args: list[str]) -> tuple[int, str, str]:
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = cli.main(args)
-        except SystemExit as e:
-            rc = e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
-    return rc, out.getvalue(), err.getvalue()
+
 
 
 @pytest.fixture(scope="module")

@@ -427,15 +427,15 @@ class Solver:
         return out
 
     def communication_step(self, t_end: float, dt_limit: float, input_fn: InputFn,
-                           chunk_steps: int = 20000, check_ends_only: bool | None = False) -> np.ndarray:
+                           chunk_steps: int = 20000, check_inputs: bool = True) -> np.ndarray:
         """Advance from the current time to ``t_end`` [s] in equal steps of at most ``dt_limit`` [s].
 
         For co-simulation: one call per communication step. The step count is
         ceil((t_end - t) / dt_limit); ``input_fn`` maps the step times to the
         inputs as in :meth:`run`. Returns the output row (:data:`COLUMNS`) at
         ``t_end``. Raises :class:`InputError` or :class:`DivergenceError` as
-        :meth:`run` does; the state is then that of the last good chunk. ``check_ends_only``: check the
-        inputs at the first and last step time of each chunk only (for inputs known to be monotone in between).
+        :meth:`run` does; the state is then that of the last good chunk. ``check_inputs=False``: the caller has
+        checked the inputs (names a bad one before it shapes the step).
         """
         t0 = self.time
         span = t_end - t0
@@ -457,9 +457,7 @@ class Solver:
             inputs = np.ascontiguousarray(input_fn(t), dtype=float)
             if inputs.shape != (n + 1, len(system.INPUTS)):
                 raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
-            if check_ends_only:
-                self._check_inputs(t[[0, -1]], inputs[[0, -1]])
-            elif check_ends_only is not None:
+            if check_inputs:
                 self._check_inputs(t, inputs)
             self._advance_chunk(n, dt, inputs, n, row)
             done += n

@@ -12,3 +12,13 @@
 Nothing here imports pythonfmu or fmpy at module level except :mod:`.slave` (pythonfmu) and
 :mod:`.master` (fmpy), so the library itself needs neither.
 """
+
+from pathlib import Path as _Path
+
+__all__ = ["default_fmu_dir"]
+
+
+def default_fmu_dir() -> _Path:
+    """``build/fmu`` of the source tree (where ``python build_fmu.py`` puts the FMUs), else ``./build/fmu``."""
+    here = _Path(__file__).resolve().parents[3] / "build" / "fmu"
+    return here if here.is_dir() else _Path("build/fmu")

@@ -163,9 +163,8 @@ class ElevatorComponent:
         end[_L] = min(max(end[_L], l_lo), l_hi)
         self.check_inputs(end)  # the carried-forward inputs are monotone over the step: its ends bound them
         dt_limit = self._dt_limit(self.reached[_L], end[_L], min(u[_A], 0.0))
-        row = solver.communication_step(t + h, dt_limit, input_fn, check_ends_only=None)
+        row = solver.communication_step(t + h, dt_limit, input_fn, check_inputs=False)
         self.reached = end
-        self.row = row
         self.outputs = dict(zip(COLUMNS, row.tolist()))
         return self.outputs
 
@@ -220,8 +219,6 @@ class BuildingComponent:
                 raise ParameterError(f"{name} = {value!r} is outside its range [{lo:g}, {hi:g}]")
         if excitation not in ("sine", "modal"):
             raise ParameterError(f"excitation = {excitation!r}: must be 'sine' or 'modal'")
-        if modal_mass <= 0:
-            raise ParameterError(f"modal_mass = {modal_mass!r} kg must be > 0")
         self.excitation = excitation
         self.T1, self.A_roof, self.t_start, self.zeta = float(T1), float(A_roof), float(t_start), float(zeta)
         self.participation, self.modal_mass = float(participation), float(modal_mass)

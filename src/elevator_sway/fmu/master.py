@@ -25,6 +25,7 @@ from ..experiments import experiment
 from ..parameters import Parameters
 from ..simulate import Result, atomic_csv
 from ..solver import COLUMNS
+from . import default_fmu_dir
 from .components import ELEVATOR_OUTPUTS
 from .ssp import COMPONENTS, CONNECTIONS, experiment_parameters
 
@@ -35,12 +36,6 @@ _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pend
 
 class CosimError(RuntimeError):
     """An FMU refused a call (fmi2Error or worse); the message carries what the FMU logged."""
-
-
-def default_fmu_dir() -> Path:
-    """``build/fmu`` of the source tree (where ``python build_fmu.py`` puts the FMUs), else ``./build/fmu``."""
-    here = Path(__file__).resolve().parents[3] / "build" / "fmu"
-    return here if here.exists() else Path("build/fmu")
 
 
 class FMUInstance:

@@ -984,7 +984,9 @@ def build_report(out: Path, quick: bool = False, skip_crosschecks: bool = False,
         few = {"cases": ("stationary-bottom",)} if quick else {}  # quick: the paper's Figure 8 case only
         if duration is not None:
             few["duration"] = duration
-        fmu_dir = Path(__file__).resolve().parents[3] / "build" / "fmu"  # the source tree's FMUs, wherever we run
+        from ..fmu import default_fmu_dir
+
+        fmu_dir = default_fmu_dir()  # the source tree's FMUs, wherever we run
         # quick: the FE model needs about 8 ms of CPU per simulated ms, so it gets 3 s to finish in its limit
         fe = dict(few, **({"duration": 3.0} if quick and crosscheck_duration is None else {}))
         parts = (("fe", "OpenSees FE cross-check", "elevator_sway.validation.fe_opensees", "crosscheck", fe),

@@ -35,6 +35,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from ..fmu import default_fmu_dir
+
 __all__ = ["DESCRIPTION", "add_arguments", "run", "run_validation", "compare_case", "run_case", "fmu_availability",
            "default_fmu_dir", "exit_status",
            "write_summary", "RUNNERS", "EXIT_PASS", "EXIT_FAIL", "EXIT_SKIPPED", "ROW_FIELDS"]
@@ -121,12 +123,6 @@ def _cosimulate():
             return found
         problems.append(f"{module} has no cosimulate()")
     raise ImportError("no co-simulation master: " + "; ".join(problems))
-
-
-def default_fmu_dir() -> Path:
-    """``build/fmu`` of the source tree (where the FMU build puts them), else ``./build/fmu``."""
-    here = Path(__file__).resolve().parents[3] / "build" / "fmu"
-    return here if here.is_dir() else Path("build/fmu")
 
 
 def run_case(case, runner: str, fmu_dir: str | Path | None = None):
