@@ -6,9 +6,10 @@ Prints, for ``stationary-bottom`` (warm, best of 3 each):
 
 - the monolithic ``elevator_sway.simulate`` wall time and real-time factor,
 - the same experiment co-simulated through fmpy with BuildingSway, ElevatorDrive and ElevatorRopeCarRail at a
-  fixed communication step, its wall time, real-time factor and the ratio to the monolithic run (target: at
-  most 1.5x; printed, never asserted),
-- where the co-simulation's time goes: the elevator component alone (the same stepping, no FMI), and per
+  fixed communication step, its wall time (loading the FMUs included), real-time factor and the ratio to the
+  monolithic run (target: at most 1.5x; printed, never asserted); and the same with the FMUs' compiled fast
+  path switched off (every FMI call through Python), and whether the two are bit-identical,
+- where the co-simulation's time goes: the elevator component alone (stepped from Python, no FMI), and per
   communication step the cost of each FMU's doStep and of the variable exchange,
 - the time from loading an FMU to its first step in a fresh Python process that has not imported
   elevator_sway (so the FMU's own copy of the library loads), cold (empty numba cache, once) and warm
@@ -30,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 import elevator_sway as es
-from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, ElevatorComponent
-from elevator_sway.fmu.master import FMUInstance, cosimulate
+from elevator_sway.fmu.components import ElevatorComponent
+from elevator_sway.fmu.master import Cosimulation, cosimulate
 
 REPEATS = 3
 ROOT = Path(__file__).resolve().parent.parent
@@ -90,9 +91,18 @@ def main() -> int:
     cosimulate(name, duration=1.0, step=h, fmu_dir=fmu_dir, progress=False)
     t_mono, mono = best(lambda: es.simulate(name, duration=T, progress=False))
     t_co, co = best(lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
+    os.environ["ELEVATOR_SWAY_FMU_FASTPATH"] = "0"
+    t_slow, slow = best(lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
+    del os.environ["ELEVATOR_SWAY_FMU_FASTPATH"]
+    t_setup, _ = best(lambda: Cosimulation(name, step=h, fmu_dir=fmu_dir).close())
     print(f"\nmonolithic simulate():        {t_mono:7.3f} s wall, real-time factor {T / t_mono:6.0f}")
     print(f"co-simulation (3 FMUs, fmpy): {t_co:7.3f} s wall, real-time factor {T / t_co:6.0f}, "
           f"ratio {t_co / t_mono:.2f}x (target <= 1.5x)")
+    print(f"  of which loading and initialising the three FMUs: {t_setup:.3f} s")
+    print(f"  the same without the compiled fast path (ELEVATOR_SWAY_FMU_FASTPATH=0, every call through Python): "
+          f"{t_slow:.3f} s, ratio {t_slow / t_mono:.2f}x")
+    same = all(np.array_equal(co[c], slow[c]) for c in co.columns)
+    print(f"  fast path and Python path bit-identical: {same}")
     peak_m, peak_c = np.abs(mono["rope.y_mid"]).max(), np.abs(co["rope.y_mid"]).max()
     print(f"  peak rope midpoint {peak_m:.5f} / {peak_c:.5f} m ({100 * (peak_c / peak_m - 1):+.3f} %)")
 
@@ -108,40 +118,42 @@ def main() -> int:
             el.step(k * h, h, U[k])
 
     t_comp, _ = best(component_only)
-    print(f"\nelevator component alone (no FMI): {t_comp:7.3f} s = {1e6 * t_comp / n:5.0f} us per step "
-          f"(monolithic: {1e6 * t_mono / n:5.0f} us per {1e3 * h:g} ms)")
+    print(f"\nelevator component alone, stepped from Python (no FMI): {t_comp:7.3f} s = {1e6 * t_comp / n:5.0f} us per "
+          f"step (monolithic: {1e6 * t_mono / n:5.0f} us per {1e3 * h:g} ms)")
     parts = {"BuildingSway doStep": 0.0, "ElevatorDrive doStep": 0.0, "ElevatorRopeCarRail doStep": 0.0,
-             "exchange (get/set)": 0.0}
-    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b, FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d, \
-            FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
-        b.initialise(0.0)
-        d.initialise(0.0, {"parked": True})
-        e.initialise(0.0)
-        rb, rd = b.reader(("y_roof", "v_roof")), d.reader(("l", "v", "a"))
-        re_, w = e.reader(tuple(ELEVATOR_OUTPUTS)), e.writer(("building.y_roof", "building.v_roof", "drive.l",
-                                                                 "drive.v", "drive.a"))
-        u = np.concatenate([rb(), rd()])
+             "exchange (1 set + 3 get)": 0.0}
+    with Cosimulation(name, step=h, fmu_dir=fmu_dir) as cs:
+        b, d, e = (cs.instances[c] for c in ("building", "drive", "elevator"))
+        set_e, step_e, get_e = (e.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"))
+        step_b, get_b = b.address_call("fmi2DoStep"), b.address_call("fmi2GetReal")
+        step_d, get_d = d.address_call("fmi2DoStep"), d.address_call("fmi2GetReal")
+        ce, cb, cd = e.fmu.component, b.fmu.component, d.fmu.component
+        buf = np.zeros(64)
+        at = buf.ctypes.data
+        vi, vo, vb, vd = cs._vr_in, cs._vr_out, cs._vr_building, cs._vr_drive
+        buf[40:45] = cs.u
         for k in range(n):
             t = k * h
             c0 = time.perf_counter()
-            w(u)
+            set_e(ce, vi.ctypes.data, len(vi), at + 8 * 40)
             c1 = time.perf_counter()
-            b.do_step(t, h)
+            step_b(cb, t, h, 1)
             c2 = time.perf_counter()
-            d.do_step(t, h)
+            step_d(cd, t, h, 1)
             c3 = time.perf_counter()
-            e.do_step(t, h)
+            step_e(ce, t, h, 1)
             c4 = time.perf_counter()
-            u = np.concatenate([rb(), rd()])
-            re_()
+            get_e(ce, vo.ctypes.data, len(vo), at)
+            get_b(cb, vb.ctypes.data, len(vb), at + 8 * 40)
+            get_d(cd, vd.ctypes.data, len(vd), at + 8 * 42)
             c5 = time.perf_counter()
-            parts["exchange (get/set)"] += (c1 - c0) + (c5 - c4)
+            parts["exchange (1 set + 3 get)"] += (c1 - c0) + (c5 - c4)
             parts["BuildingSway doStep"] += c2 - c1
             parts["ElevatorDrive doStep"] += c3 - c2
             parts["ElevatorRopeCarRail doStep"] += c4 - c3
-    print("per communication step:")
+    print("per communication step through the FMI calls (with the timer calls' own cost):")
     for k, v in parts.items():
-        print(f"  {k:<28} {1e6 * v / n:6.0f} us")
+        print(f"  {k:<28} {1e6 * v / n:6.1f} us")
 
     with tempfile.TemporaryDirectory() as cache:
         cold, where = load_time(fmu_dir / "ElevatorRopeCarRail.fmu", Path(cache))

@@ -50,10 +50,15 @@ class BuildingSway(SafeSlave):
         v = self.values
         self.component = BuildingComponent(EXCITATIONS[v["excitation"]], v["T1"], v["A_roof"], v["t_start"],
                                            v["zeta"], v["participation"], v["modal_mass"], t0=self.time)
-        self.values.update(self.component.outputs)
+        self.component.inputs[:] = v["ground.a"], v["wind.F"]
+        for i, name in enumerate(("ground.a", "wind.F")):
+            self.bind(name, self.component.inputs, i)
+        for i, name in enumerate(("y_roof", "v_roof", "a_roof")):
+            self.bind(name, self.component.out, i)
 
     def preview(self):
         self.initialise()
 
     def advance(self, t, h):
-        return self.component.step(t, h, self.values["ground.a"], self.values["wind.F"])
+        self.component.step(t, h)
+        return {}

@@ -50,10 +50,12 @@ class ElevatorDrive(SafeSlave):
             raise ValueError(f"direction = {v['direction']} must be 1 (up) or -1 (down)")
         self.component = DriveComponent(v["l_start"], v["l_total"], v["t_total"], v["v_max"], v["a_max"],
                                         DIRECTIONS[v["direction"]], v["t_start"], t0=self.time, parked=v["parked"])
-        self.values.update(self.component.outputs)
+        for i, name in enumerate(("l", "v", "a", "jerk")):
+            self.bind(name, self.component.out, i)
 
     def preview(self):
         self.initialise()
 
     def advance(self, t, h):
-        return self.component.step(t, h)
+        self.component.step(t, h)
+        return {}

@@ -16,10 +16,11 @@ from pythonfmu import DefaultExperiment  # noqa: E402
 from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, ElevatorComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
-from elevator_sway.solver import COLUMNS, UNITS  # noqa: E402
+from elevator_sway.solver import COLUMNS, K_DT, UNITS  # noqa: E402
 from elevator_sway.system import INPUTS  # noqa: E402
 
 _DEFAULTS = Parameters()
+_COLUMN = {c: i for i, c in enumerate(COLUMNS)}
 _INPUTS = {  # name: (start, unit, description[, min, max])
     "building.y_roof": (0.0, "m", "roof sway displacement Y (the sheave moves psi(H) Y, bracket j psi(z_j) Y); "
                         "beyond 10 m no building sways", -10.0, 10.0),
@@ -81,15 +82,15 @@ class ElevatorRopeCarRail(SafeSlave):
 
     def initialise(self) -> None:
         params = Parameters(**self.parameter_values())
-        self.component = ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time)
-        self._publish(self.component.outputs)
-
-    def _publish(self, outputs) -> None:
+        component = ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time)
+        self.component = component
+        # the variables live in the component's arrays (its compiled step and the shim's fast path use them)
+        for j, name in enumerate(INPUTS):
+            self.bind(name, component.u, j)
         for name in ELEVATOR_OUTPUTS:
-            self.values[name] = outputs[name]
+            self.bind(name, component.row, _COLUMN[name])
+        self.bind("solver.dt", component.solver.carry, K_DT)
 
     def advance(self, t, h):
-        out = self.component.step(t, h, [self.values[n] for n in INPUTS])
-        result = {name: out[name] for name in ELEVATOR_OUTPUTS}
-        result["solver.dt"] = self.component.last_dt
-        return result
+        self.component.step(t, h)
+        return {}

@@ -3,9 +3,10 @@
 numba keys a cached kernel on the modification time of the file that defines
 it, not of the files it inlines: after an edit of ``rope.py`` the cached
 ``solver.advance`` (which inlines the rope) would be reused stale. Before any
-kernel module is imported, this compares a hash of all the package's sources
-with the one recorded beside the cache and removes the package's cached
-kernels when they differ.
+kernel module is imported, this compares a hash of all the package's kernel
+sources (the FMU kernels in ``fmu/`` included, which inline the solver) with
+the one recorded beside the cache and removes the package's cached kernels
+when they differ.
 """
 from __future__ import annotations
 
@@ -16,14 +17,22 @@ _PACKAGE = Path(__file__).resolve().parent
 _STAMP = _PACKAGE / "__pycache__" / "numba-sources.sha256"
 
 
-def sources_hash() -> str:
-    """SHA-256 of the package's kernel sources: every ``*.py`` file that defines a numba function."""
-    digest = hashlib.sha256()
-    for path in sorted(_PACKAGE.glob("*.py")):
+def _kernel_sources() -> list[Path]:
+    """Every ``*.py`` file of the package (subpackages included) that defines a numba function."""
+    out = []
+    for path in sorted(_PACKAGE.rglob("*.py")):
         text = path.read_bytes()
-        if b"@njit" in text:
-            digest.update(path.name.encode())
-            digest.update(text)
+        if b"@njit" in text or b"@cfunc" in text:
+            out.append(path)
+    return out
+
+
+def sources_hash() -> str:
+    """SHA-256 of the package's kernel sources (:func:`_kernel_sources`)."""
+    digest = hashlib.sha256()
+    for path in _kernel_sources():
+        digest.update(path.relative_to(_PACKAGE).as_posix().encode())
+        digest.update(path.read_bytes())
     return digest.hexdigest()
 
 
@@ -33,11 +42,11 @@ def ensure_fresh_cache() -> None:
         current = sources_hash()
         if _STAMP.exists() and _STAMP.read_text().strip() == current:
             return
-        cache_dir = _STAMP.parent
-        if cache_dir.exists():
-            for stale in list(cache_dir.glob("*.nbi")) + list(cache_dir.glob("*.nbc")):
-                stale.unlink(missing_ok=True)
-        cache_dir.mkdir(exist_ok=True)
+        for cache_dir in {p.parent / "__pycache__" for p in _kernel_sources()}:
+            if cache_dir.exists():
+                for stale in list(cache_dir.glob("*.nbi")) + list(cache_dir.glob("*.nbc")):
+                    stale.unlink(missing_ok=True)
+        _STAMP.parent.mkdir(exist_ok=True)
         _STAMP.write_text(current + "\n")
     except OSError:  # read-only install: numba then keeps its cache elsewhere or not at all
         pass

@@ -13,8 +13,10 @@ import numbers
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
-__all__ = ["ProfileError", "StageTimes", "stage_times", "Profile", "A_MAX_LIMIT", "TABLE2"]
+__all__ = ["ProfileError", "StageTimes", "stage_times", "Profile", "A_MAX_LIMIT", "TABLE2", "profile_at",
+           "stage_kinematics", "PROFILE_TABLE_SIZE"]
 
 A_MAX_LIMIT = 1.5
 """Largest acceleration the profile accepts [m/s2] (MODEL.md §8, Chinese standard)."""
@@ -24,6 +26,68 @@ TABLE2 = {
     6: (6.0, 1.1, 31.0), 7: (7.0, 1.2, 28.0), 8: (8.0, 1.3, 26.0), 9: (9.0, 1.4, 24.0), 10: (10.0, 1.5, 22.0),
 }
 """Table 2 of the paper: case -> (v_max [m/s], a_max [m/s2], t_total [s]); l_total = 150 m for all."""
+
+
+
+PROFILE_TABLE_SIZE = 6 + 4 * 7
+"""Length of :attr:`Profile.table`: l_start, sign, a_max, t_start, t_total, l_total, then per stage (7 each)
+the start times, durations, and distance and speed at the stage start (magnitudes along the travel)."""
+
+
+@njit(cache=True)
+def stage_kinematics(k, tau, s0, v0, A, T):
+    """Distance, speed, acceleration and jerk (magnitudes along the travel) at local time ``tau`` [s] in stage k.
+
+    Stages 1 and 5 hold +-A, stage 3 cruises, the others follow the cubic smoothstep over T; s0 [m] and
+    v0 [m/s] are the distance and speed at the stage start. Returns (s [m], v [m/s], a [m/s2], jerk [m/s3]).
+    """
+    if k == 1 or k == 5:  # constant +-a_max
+        a = A if k == 1 else -A
+        return s0 + v0 * tau + 0.5 * a * tau * tau, v0 + a * tau, a, 0.0
+    if k == 3:  # cruise
+        return s0 + v0 * tau, v0, 0.0, 0.0
+    # smoothstep stages: a = A (3x^2 - 2x^3) rising (k=0), A (1 - ...) falling (k=2),
+    # -A (...) rising in magnitude (k=4), -A (1 - ...) (k=6)
+    x = tau / T if T > 0 else 1.0
+    sgn = 1.0 if k == 0 or k == 2 else -1.0
+    x2 = x * x
+    x3 = x2 * x
+    x4 = x3 * x
+    S = 3.0 * x2 - 2.0 * x3                      # smoothstep
+    I1 = T * (x3 - 0.5 * x4)                     # integral of S dtau
+    I2 = T * T * (0.25 * x4 - 0.1 * x4 * x)      # double integral of S
+    dS = (6.0 * x - 6.0 * x2) / T if T > 0 else 0.0
+    if k == 0 or k == 4:
+        return s0 + v0 * tau + sgn * A * I2, v0 + sgn * A * I1, sgn * A * S, sgn * A * dS
+    return (s0 + v0 * tau + sgn * A * (0.5 * tau * tau - I2), v0 + sgn * A * (tau - I1), sgn * A * (1.0 - S),
+            -sgn * A * dS)
+
+
+@njit(cache=True)
+def profile_at(table, t):
+    """(l [m], v [m/s], a [m/s2], jerk [m/s3]) of the profile ``table`` (:attr:`Profile.table`) at time t [s].
+
+    The car stands at l_start before t_start and exactly at the end of the run after it.
+    """
+    l_start, sign, A, t_start, t_total, l_total = table[0], table[1], table[2], table[3], table[4], table[5]
+    t_end = t_start + t_total
+    if t >= t_end:
+        return l_start + sign * l_total, 0.0, 0.0, 0.0
+    tl = min(max(t - t_start, 0.0), t_total)
+    k = 0
+    for i in range(1, 7):
+        if table[6 + i] <= tl:
+            k = i
+    s, v, a, j = stage_kinematics(k, tl - table[6 + k], table[20 + k], table[27 + k], A, table[13 + k])
+    if not t > t_start:
+        v, a, j = 0.0, 0.0, 0.0
+    return l_start + sign * s, sign * v, sign * a, sign * j
+
+
+@njit(cache=True)
+def _evaluate_many(table, t, out):
+    for i in range(t.size):
+        out[0, i], out[1, i], out[2, i], out[3, i] = profile_at(table, t[i])
 
 
 class ProfileError(ValueError):
@@ -122,58 +186,22 @@ class Profile:
 
     def _advance(self, k: int, state: tuple[float, float, float], tau_len: float) -> tuple[float, float, float]:
         """Distance, speed, acceleration (magnitudes, travel direction) after ``tau_len`` s into stage k."""
-        s0, v0, a0 = state
-        pos, vel, acc, _ = self._stage_kinematics(k, np.asarray(tau_len, dtype=float), s0, v0)
-        return float(pos), float(vel), float(acc)
+        s0, v0, _ = state
+        pos, vel, acc, _ = stage_kinematics(k, float(tau_len), s0, v0, self.a_max, float(self._durations[k]))
+        return pos, vel, acc
 
-    def _stage_kinematics(self, k: int, tau: np.ndarray, s0, v0):
-        """Kinematics inside stage k at local time tau (magnitudes along the travel)."""
-        A, T = self.a_max, self._durations[k]
-        if k in (1, 5):  # constant +-a_max
-            a = A if k == 1 else -A
-            return s0 + v0 * tau + 0.5 * a * tau**2, v0 + a * tau, np.full_like(tau, a), np.zeros_like(tau)
-        if k == 3:  # cruise
-            return s0 + v0 * tau, v0 + 0 * tau, np.zeros_like(tau), np.zeros_like(tau)
-        # smoothstep stages: a = A (3x^2 - 2x^3) rising (k=0), A (1 - ...) falling (k=2),
-        # -A (...) rising in magnitude (k=4), -A (1 - ...) (k=6)
-        x = tau / T if T > 0 else np.ones_like(tau)
-        rise = k in (0, 4)
-        sgn = 1.0 if k in (0, 2) else -1.0
-        S = 3 * x**2 - 2 * x**3                    # smoothstep
-        I1 = T * (x**3 - 0.5 * x**4)               # integral of S dtau
-        I2 = T**2 * (0.25 * x**4 - 0.1 * x**5)     # double integral of S
-        dS = (6 * x - 6 * x**2) / T if T > 0 else 0 * x
-        if rise:
-            a, vint, sint, j = sgn * A * S, sgn * A * I1, sgn * A * I2, sgn * A * dS
-        else:
-            a = sgn * A * (1 - S)
-            vint = sgn * A * (tau - I1)
-            sint = sgn * A * (0.5 * tau**2 - I2)
-            j = -sgn * A * dS
-        return s0 + v0 * tau + sint, v0 + vint, a, j
+    @property
+    def table(self) -> np.ndarray:
+        """The profile as one float64 array for :func:`profile_at` (layout: :data:`PROFILE_TABLE_SIZE`)."""
+        head = [self.l_start, self.sign, self.a_max, self.t_start, self.t_total, self.l_total]
+        return np.concatenate([head, self._starts, self._durations, self._stage_start[:, 0], self._stage_start[:, 1]])
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Return (l [m], v [m/s], a [m/s2], jerk [m/s3]) at times ``t`` [s]."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        tl = np.clip(t - self.t_start, 0.0, self.t_total)
-        k = np.clip(np.searchsorted(self._starts, tl, side="right") - 1, 0, 6)
-        s = np.empty_like(tl)
-        v = np.empty_like(tl)
-        a = np.empty_like(tl)
-        j = np.empty_like(tl)
-        for stage in range(7):
-            m = k == stage
-            if not m.any():
-                continue
-            s0, v0, _ = self._stage_start[stage]
-            s[m], v[m], a[m], j[m] = self._stage_kinematics(stage, tl[m] - self._starts[stage], s0, v0)
-        moving = (t > self.t_start) & (t < self.t_end)
-        # exact rest outside the run (removes round-off of the accumulated stages)
-        s = np.where(t >= self.t_end, self.l_total, s)
-        v = np.where(moving, v, 0.0)
-        a = np.where(moving, a, 0.0)
-        j = np.where(moving, j, 0.0)
-        return self.l_start + self.sign * s, self.sign * v, self.sign * a, self.sign * j
+        out = np.empty((4,) + t.shape)
+        _evaluate_many(self.table, t.ravel(), out.reshape(4, -1))
+        return out[0], out[1], out[2], out[3]
 
     def __repr__(self) -> str:
         return (f"Profile(l_start={self.l_start}, l_total={self.l_total}, t_total={self.t_total}, v_max={self.v_max}, "

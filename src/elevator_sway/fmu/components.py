@@ -19,15 +19,26 @@ import numpy as np
 
 from ..experiments import ParkedDrive
 from ..parameters import ParameterError, Parameters
-from ..profile import A_MAX_LIMIT, Profile
-from ..solver import COLUMNS, K_DT, InputError, Solver, automatic_dt, stability_bound
+from ..profile import PROFILE_TABLE_SIZE, Profile
+from ..solver import (
+    COLUMNS,
+    K_DT,
+    STATUS_NONFINITE,
+    DivergenceError,
+    InputError,
+    Solver,
+    automatic_dt,
+    stability_bound,
+)
 from ..system import INPUTS
+from . import kernels
+from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
+from .kernels import dt_key
 
 __all__ = ["ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS", "CUBIC_PARTICIPATION"]
 
 # inputs in the order of system.INPUTS
-_Y, _VY, _L, _V, _A, _F, _M = range(7)
-_L_GRID = 0.5  # [m] grid of the rope-length ranges whose stability bounds are cached
+_L, _V, _A = 2, 3, 4
 
 ELEVATOR_OUTPUTS = [c for c in COLUMNS if c not in ("time", "drive.l", "drive.v", "drive.a", "building.y_roof")]
 """Output columns of the elevator component (the recorded columns less time and the echoed inputs)."""
@@ -55,61 +66,85 @@ class ElevatorComponent:
     Inside a communication step [t, t + h] the inputs given at t are carried forward as
     y_roof + v_roof tau, l + v tau + a tau^2 / 2, v + a tau (the actuator is held), and blended from the values
     the component had reached at t, so that no input jumps between steps (the blend vanishes at t + h).
+
+    Every value a step touches lives in the arrays of :attr:`table` (the inputs :attr:`u`, the output row
+    :attr:`row` over :data:`~elevator_sway.solver.COLUMNS`, the solver's state), and the step itself is the
+    compiled :func:`elevator_sway.fmu.kernels.elevator_step`, which the FMU's C shim can call without Python.
     """
 
+    DT_CAPACITY = 4096
+    """Cached Zhai steps (one per range of rope lengths on the 0.5 m grid) before the cache starts afresh."""
+
     def __init__(self, params: Parameters, inputs, t0: float = 0.0) -> None:
-        u = np.asarray(inputs, dtype=float).reshape(7)
+        u = np.array(inputs, dtype=float).reshape(7)
         self.params = params
         # the stability bound is checked step by step for the rope lengths each step visits
         self.solver = Solver(params.replace(dt=0.0), float(u[_L]), l_range=(u[_L], u[_L]), t0=t0, inputs0=u)
-        self._dt_cache: dict[tuple[float, float, float], float] = {}
         self._l_bounds = (params.rope_length_min, params.rope_length_max)
         self._rho, self._m_car = params.rho, params.m_car
+        self.u = u  # inputs given at the start of the next step
         self.reached = u.copy()  # input values at the current time, as the component used them
-        self.outputs = dict(zip(COLUMNS, self.solver.initial_record.tolist()))
-        self._dt_limit(u[_L], u[_L], min(u[_A], 0.0))  # a fixed dt too large for the start is refused here
+        self.row = self.solver.initial_record.copy()
+        self.cfg = np.array([params.zhai_psi, params.zhai_phi, params.zhai_split_min, params.zhai_ratio_power,
+                             *self._l_bounds, params.g, params.rho, params.m_car])
+        self.work = np.zeros(kernels.W_SIZE)
+        self.work[kernels.W_MIN_DT] = math.inf
+        self.dt_table = np.zeros((self.DT_CAPACITY, 4))
+        table = ArrayTable()
+        pack_model(table, self.solver.model)
+        s = self.solver
+        for a in (s.X, s.V, s.A, s.A_prev, s.carry, s.shoes, self.u, self.reached, self.row, self.cfg, self.work,
+                  self.dt_table):
+            table.add(a)
+        self.table = table.packed()
+        self._arrays = table  # keeps the arrays behind the addresses referenced
+        # a fixed dt too large for the start is refused here
+        self._add_dt(*dt_key(u[_L], u[_L], u[_A], *self._l_bounds))
+
+    fast_step = kernels.ELEVATOR_FAST
+    """Address of the compiled step (C signature :data:`~elevator_sway.fmu.fastpath.STEP_SIGNATURE`) on :attr:`table`."""
 
     @property
     def time(self) -> float:
         """Current time [s]."""
         return self.solver.time
 
-    def _dt_limit(self, l_from: float, l_to: float, a_min: float) -> float:
-        """The Zhai step [s] for rope lengths in [l_from, l_to] at accelerations down to ``a_min`` [m/s2].
+    @property
+    def outputs(self) -> dict[str, float]:
+        """The outputs at the current time over :data:`~elevator_sway.solver.COLUMNS` (SI units)."""
+        return dict(zip(COLUMNS, self.row.tolist()))
+
+    def _add_dt(self, lo: float, hi: float, a_min: float) -> float:
+        """Compute and cache the Zhai step [s] for rope lengths in [lo, hi] at accelerations down to ``a_min``.
 
         The same rule as the library's runs: output_interval / k, the largest not above dt (dt > 0) or
         min(dt_cap, 0.9 x the stability bound) (dt = 0), so that a communication step that is a multiple of
         the output interval takes the monolithic run's steps. A fixed dt above the bound raises ParameterError.
-        The range is widened to a 0.5 m grid so that a parked or slowly moving car reuses the bound.
         """
         p = self.params
-        lo = max(self._l_bounds[0], math.floor(min(l_from, l_to) / _L_GRID) * _L_GRID)
-        hi = min(self._l_bounds[1], math.ceil(max(l_from, l_to) / _L_GRID) * _L_GRID)
-        a_min = min(a_min, -A_MAX_LIMIT)
-        key = (lo, hi, a_min)
-        cached = self._dt_cache.get(key)
-        if cached is None:
-            bound, limiter = stability_bound(p, self.solver.model, lo, hi, a_min)
-            if p.dt > 0:
-                if p.dt > bound:
-                    raise ParameterError(
-                        f"dt = {p.dt:g} s exceeds the stability bound {bound:.4g} s at rope lengths "
-                        f"[{lo:g}, {hi:g}] m (set by the {limiter}; MODEL.md §9): choose dt <= {bound:.4g} s, "
-                        "or dt = 0 (automatic)")
-                step = p.output_interval / math.ceil(p.output_interval / p.dt - 1e-9)
-            else:
-                step = automatic_dt(bound, p.output_interval, p.dt_cap)
-            if len(self._dt_cache) > 4096:
-                self._dt_cache.clear()
-            self._dt_cache[key] = cached = step
-        return cached
+        bound, limiter = stability_bound(p, self.solver.model, lo, hi, a_min)
+        if p.dt > 0:
+            if p.dt > bound:
+                raise ParameterError(
+                    f"dt = {p.dt:g} s exceeds the stability bound {bound:.4g} s at rope lengths "
+                    f"[{lo:g}, {hi:g}] m (set by the {limiter}; MODEL.md §9): choose dt <= {bound:.4g} s, "
+                    "or dt = 0 (automatic)")
+            step = p.output_interval / math.ceil(p.output_interval / p.dt - 1e-9)
+        else:
+            step = automatic_dt(bound, p.output_interval, p.dt_cap)
+        n = int(self.work[kernels.W_N_DT])
+        if n >= self.DT_CAPACITY:
+            n = 0
+        self.dt_table[n] = (lo, hi, a_min, step)
+        self.work[kernels.W_N_DT] = n + 1
+        return step
 
-    def check_inputs(self, u: np.ndarray) -> None:
+    def check_inputs(self, u) -> None:
         """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take.
 
         The same rules as :meth:`elevator_sway.solver.Solver._check_inputs` (finite, inside the hoistway,
-        |a| < g, below the rope's critical speed) on one row of Python floats: that one works on arrays and
-        costs several times more, once per communication step.
+        |a| < g, below the rope's critical speed) on one row of Python floats, with the compiled step's
+        :func:`~elevator_sway.fmu.kernels.elevator_inputs_ok` as the judge of the limits.
         """
         p = self.params
         u = [float(x) for x in u]
@@ -123,71 +158,76 @@ class ElevatorComponent:
                              f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
         if not abs(u[_A]) < p.g:
             raise InputError(f"drive.a = {u[_A]!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
-        if u[_V] * u[_V] * self._rho < (self._m_car + self._rho * u[_L]) * (p.g - u[_A]):
+        if kernels.elevator_inputs_ok(np.array(u), self.cfg):
             return
         v_crit = math.sqrt((p.m_car + p.rho * u[_L]) * (p.g - u[_A]) / p.rho)
-        if not abs(u[_V]) < v_crit:
-            raise InputError(f"drive.v = {u[_V]!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
-                             "(MODEL.md §3 needs T - rho v^2 > 0)")
+        raise InputError(f"drive.v = {u[_V]!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
+                         "(MODEL.md §3 needs T - rho v^2 > 0)")
 
-    def step(self, t: float, h: float, inputs) -> dict[str, float]:
-        """Advance from ``t`` to ``t + h`` [s] with the inputs ``inputs`` (7,) given at ``t``.
+    def _raise_pending(self) -> None:
+        status = self.work[kernels.W_STATUS]
+        if status == 0.0:
+            return
+        if status == IN_PROGRESS:
+            what = "the compiled step stopped part way (a division by zero: the state or inputs left the model)"
+        else:
+            what = "non-finite state" if status == STATUS_NONFINITE else "state beyond physical bounds"
+        s = self.solver
+        raise DivergenceError(f"the integration diverged ({what}) near t = {s.time:.4f} s with dt = "
+                              f"{s.carry[K_DT]:g} s (stability bound {s.dt_max:.4g} s, set by the {s.dt_limiter}); "
+                              "reduce dt or check the inputs")
+
+    def step(self, t: float, h: float, inputs=None) -> dict[str, float]:
+        """Advance from ``t`` to ``t + h`` [s] with the inputs ``inputs`` (7,) given at ``t`` (None: :attr:`u`).
 
         Returns the outputs at t + h (a dict over :data:`elevator_sway.solver.COLUMNS`, SI units).
         Raises :class:`~elevator_sway.solver.InputError` (names the input) or
         :class:`~elevator_sway.solver.DivergenceError`.
         """
-        u = np.asarray(inputs, dtype=float).reshape(7)
-        solver = self.solver
+        if inputs is not None:
+            self.u[:] = np.asarray(inputs, dtype=float).reshape(7)
+        self._raise_pending()
         if not (math.isfinite(h) and h > 0):
             raise InputError(f"communication step size = {h!r} s must be > 0")
-        if abs(t - solver.time) > 1e-9 * max(1.0, abs(t)):
+        if abs(t - self.time) > 1e-9 * max(1.0, abs(t)):
             raise InputError(f"communication point t = {t!r} s does not match the component's time "
-                             f"{solver.time:.12g} s (steps must follow each other without gaps)")
-        self.check_inputs(u)
-        # inputs(t + tau) = c0 + c1 tau + c2 tau^2: the carried-forward inputs plus a blend from the reached values
-        offset = self.reached - u
-        offset[_F:] = 0.0  # the actuator is held, not blended
-        c0 = u + offset
-        c1 = np.array([u[_VY], 0.0, u[_V], u[_A], 0.0, 0.0, 0.0]) - offset / h
-        c2 = np.array([0.0, 0.0, 0.5 * u[_A], 0.0, 0.0, 0.0, 0.0])
-        l_lo, l_hi = self._l_bounds
-
-        def input_fn(times: np.ndarray) -> np.ndarray:
-            tau = (times - t)[:, None]
-            out = c0 + tau * (c1 + tau * c2)
-            np.clip(out[:, _L], l_lo, l_hi, out=out[:, _L])
-            return out
-
-        end = c0 + h * (c1 + h * c2)
-        end[_L] = min(max(end[_L], l_lo), l_hi)
-        self.check_inputs(end)  # the carried-forward inputs are monotone over the step: its ends bound them
-        dt_limit = self._dt_limit(self.reached[_L], end[_L], min(u[_A], 0.0))
-        row = solver.communication_step(t + h, dt_limit, input_fn, check_inputs=False)
-        self.reached = end
-        self.outputs = dict(zip(COLUMNS, row.tolist()))
-        return self.outputs
+                             f"{self.time:.12g} s (steps must follow each other without gaps)")
+        self.check_inputs(self.u)
+        for _ in range(3):
+            try:
+                code = kernels.elevator_step(self.table, float(t), float(h))
+            except ZeroDivisionError:
+                self.work[kernels.W_STATUS] = IN_PROGRESS
+                code = DIVERGED
+            if code == DONE:
+                return self.outputs
+            if code == NEED_SETUP:
+                self._add_dt(*self.work[kernels.W_KEY:kernels.W_KEY + 3].tolist())
+            elif code == DECLINED:
+                self.check_inputs(self.work[kernels.W_END:kernels.W_END + 7])
+                raise InputError("the inputs carried forward over the step leave the model's range")
+            else:
+                self._raise_pending()
+        raise RuntimeError("the elevator step found no cached stability bound after computing it")
 
     def get_state(self) -> dict[str, np.ndarray]:
         """An independent copy of the complete internal state (arrays) for FMU state save/restore."""
         state = self.solver.get_state()
-        state["reached"] = self.reached.copy()
-        state["outputs"] = np.array([self.outputs[c] for c in COLUMNS])
-        state["solver_dt"] = np.array([self.solver.dt])
+        state.update(u=self.u.copy(), reached=self.reached.copy(), row=self.row.copy(),
+                     status=self.work[[kernels.W_STATUS, kernels.W_MIN_DT]].copy())
         return state
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        """Restore a state from :meth:`get_state` (the same parameters)."""
-        state = dict(state)
-        self.reached = np.array(state.pop("reached"), dtype=float)
-        self.outputs = dict(zip(COLUMNS, np.asarray(state.pop("outputs"), dtype=float)))
-        self.solver.dt = float(np.asarray(state.pop("solver_dt"))[0])
-        self.solver.set_state({k: np.asarray(v) for k, v in state.items()})
+        """Restore a state from :meth:`get_state` (the same parameters), in place."""
+        state = {k: np.asarray(v, dtype=float) for k, v in state.items()}
+        self.u[:], self.reached[:], self.row[:] = state.pop("u"), state.pop("reached"), state.pop("row")
+        self.work[[kernels.W_STATUS, kernels.W_MIN_DT]] = state.pop("status")
+        self.solver.set_state(state)
 
     @property
     def dt(self) -> float:
         """Smallest Zhai step taken so far [s] (inf before the first step)."""
-        return float(self.solver.dt)
+        return float(self.work[kernels.W_MIN_DT])
 
     @property
     def last_dt(self) -> float:
@@ -223,67 +263,82 @@ class BuildingComponent:
         self.T1, self.A_roof, self.t_start, self.zeta = float(T1), float(A_roof), float(t_start), float(zeta)
         self.participation, self.modal_mass = float(participation), float(modal_mass)
         self.omega = 2 * math.pi / T1
-        self.t = float(t0)
-        self.q = np.zeros(2)  # (roof displacement, velocity) relative to the ground
-        self.forcing = 0.0
-        self._propagators: dict[float, tuple[np.ndarray, np.ndarray]] = {}
-        self.outputs = self._outputs()
+        # the arrays of the compiled step (kernels.B_*): configuration, state (t, q, q', forcing), inputs, outputs
+        self.cfg = np.array([1.0 if excitation == "modal" else 0.0, self.A_roof, self.omega, self.t_start,
+                             self.zeta, self.participation, self.modal_mass])
+        self.state = np.array([float(t0), 0.0, 0.0, 0.0])
+        self.inputs = np.zeros(2)  # ground.a [m/s2], wind.F [N]
+        self.out = np.zeros(3)  # y_roof [m], v_roof [m/s], a_roof [m/s2]
+        self.prop = np.zeros(7)  # the step h [s] the propagator is for, Phi (row-major), Gamma
+        table = ArrayTable()
+        for a in (self.cfg, self.state, self.inputs, self.out, self.prop):
+            table.add(a)
+        self.table = table.packed()
+        self._arrays = table
+        kernels.building_outputs(self.cfg, self.state, self.out)
 
-    def _outputs(self) -> dict[str, float]:
-        if self.excitation == "sine":
-            w, tau = self.omega, self.t - self.t_start
-            if tau < 0:
-                return {"y_roof": 0.0, "v_roof": 0.0, "a_roof": 0.0}
-            y = self.A_roof * math.sin(w * tau)
-            return {"y_roof": y, "v_roof": self.A_roof * w * math.cos(w * tau), "a_roof": -w * w * y}
-        w, z = self.omega, self.zeta
-        a = -w * w * self.q[0] - 2 * z * w * self.q[1] + self.forcing
-        return {"y_roof": float(self.q[0]), "v_roof": float(self.q[1]), "a_roof": float(a)}
+    fast_step = kernels.BUILDING_FAST
+    """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
 
-    def _propagator(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+    @property
+    def t(self) -> float:
+        """Current time [s]."""
+        return float(self.state[0])
+
+    @property
+    def q(self) -> np.ndarray:
+        """(roof displacement [m], velocity [m/s]) relative to the ground (modal excitation)."""
+        return self.state[1:3].copy()
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        """y_roof [m], v_roof [m/s], a_roof [m/s2] at the current time."""
+        return dict(zip(("y_roof", "v_roof", "a_roof"), self.out.tolist()))
+
+    def _set_propagator(self, h: float) -> None:
         """Exact step of the oscillator over h: x(t + h) = Phi x(t) + Gamma f for a force f held over h."""
-        if h not in self._propagators:
-            from scipy.linalg import expm
+        from scipy.linalg import expm
 
-            w, z = self.omega, self.zeta
-            aug = np.zeros((3, 3))
-            aug[0, 1] = 1.0
-            aug[1, 0], aug[1, 1], aug[1, 2] = -w * w, -2 * z * w, 1.0
-            E = expm(aug * h)
-            if len(self._propagators) > 16:
-                self._propagators.clear()
-            self._propagators[h] = (E[:2, :2].copy(), E[:2, 2].copy())
-        return self._propagators[h]
+        w, z = self.omega, self.zeta
+        aug = np.zeros((3, 3))
+        aug[0, 1] = 1.0
+        aug[1, 0], aug[1, 1], aug[1, 2] = -w * w, -2 * z * w, 1.0
+        E = expm(aug * h)
+        self.prop[:] = [h, E[0, 0], E[0, 1], E[1, 0], E[1, 1], E[0, 2], E[1, 2]]
 
-    def step(self, t: float, h: float, ground_a: float = 0.0, wind_force: float = 0.0) -> dict[str, float]:
-        """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step.
+    def step(self, t: float, h: float, ground_a: float | None = None, wind_force: float | None = None):
+        """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step
+        (None: the values in :attr:`inputs`).
 
         Returns the outputs y_roof [m], v_roof [m/s], a_roof [m/s2] at t + h.
         """
+        if ground_a is not None:
+            self.inputs[0] = ground_a
+        if wind_force is not None:
+            self.inputs[1] = wind_force
+        ground_a, wind_force = self.inputs.tolist()
         for name, value in (("ground.a", ground_a), ("wind.F", wind_force)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} = {value!r} is not finite")
         if abs(ground_a) > 100.0:
             raise ValueError(f"ground.a = {ground_a!r} m/s2 is outside [-100, 100] m/s2 (10 g)")
-        if self.excitation == "modal":
-            f = -self.participation * ground_a + wind_force / self.modal_mass
-            Phi, Gam = self._propagator(h)
-            self.q = Phi @ self.q + Gam * f
-            self.forcing = f
-            if not np.all(np.isfinite(self.q)):
-                raise ValueError(f"the building model diverged at t = {t + h:.6g} s")
-        self.t = t + h
-        self.outputs = self._outputs()
+        code = kernels.building_step(self.table, float(t), float(h))
+        if code == NEED_SETUP:
+            self._set_propagator(float(h))
+            code = kernels.building_step(self.table, float(t), float(h))
+        if code == DIVERGED:
+            raise ValueError(f"the building model diverged at t = {t + h:.6g} s")
+        if code != DONE:
+            raise ValueError(f"the building step from t = {t!r} s over h = {h!r} s was refused")
         return self.outputs
 
     def get_state(self) -> dict[str, np.ndarray]:
-        return {"t": np.array([self.t]), "q": self.q.copy(), "forcing": np.array([self.forcing])}
+        return {"state": self.state.copy(), "inputs": self.inputs.copy()}
 
     def set_state(self, state) -> None:
-        self.t = float(np.asarray(state["t"])[0])
-        self.q = np.array(state["q"], dtype=float)
-        self.forcing = float(np.asarray(state["forcing"])[0])
-        self.outputs = self._outputs()
+        self.state[:] = np.asarray(state["state"], dtype=float)
+        self.inputs[:] = np.asarray(state["inputs"], dtype=float)
+        kernels.building_outputs(self.cfg, self.state, self.out)
 
 
 class DriveComponent:
@@ -303,23 +358,39 @@ class DriveComponent:
         if lo < p.rope_length_min - 1e-9 or hi > p.rope_length_max + 1e-9:
             raise ParameterError(f"l_start = {l_start} m with l_total = {l_total} m ({direction}) leaves the hoistway "
                                  f"[{p.rope_length_min:g}, {p.rope_length_max:g}] m of rope lengths")
-        self.t = float(t0)
-        self.outputs = self._outputs()
+        parked_at = self.profile.l_start if parked else 0.0
+        self.cfg = np.array([1.0 if parked else 0.0, parked_at])
+        self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table
+        self.state = np.array([float(t0)])
+        self.out = np.zeros(4)  # l [m], v [m/s], a [m/s2], jerk [m/s3]
+        table = ArrayTable()
+        for a in (self.cfg, self.profile_table, self.state, self.out):
+            table.add(a)
+        self.table = table.packed()
+        self._arrays = table
+        kernels.drive_step(self.table, float(t0), 0.0)
 
-    def _outputs(self) -> dict[str, float]:
-        l, v, a, j = (float(x[0]) for x in self.profile.evaluate(self.t))
-        return {"l": l, "v": v, "a": a, "jerk": j}
+    fast_step = kernels.DRIVE_FAST
+    """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
+
+    @property
+    def t(self) -> float:
+        """Current time [s]."""
+        return float(self.state[0])
+
+    @property
+    def outputs(self) -> dict[str, float]:
+        """l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time."""
+        return dict(zip(("l", "v", "a", "jerk"), self.out.tolist()))
 
     def step(self, t: float, h: float) -> dict[str, float]:
         """Advance to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3] there."""
-        self.t = t + h
-        self.outputs = self._outputs()
+        kernels.drive_step(self.table, float(t), float(h))
         return self.outputs
 
     def get_state(self) -> dict[str, np.ndarray]:
-        return {"t": np.array([self.t])}
+        return {"state": self.state.copy()}
 
     def set_state(self, state) -> None:
-        self.t = float(np.asarray(state["t"])[0])
-        self.outputs = self._outputs()
-
+        t = float(np.asarray(state["state"], dtype=float)[0])
+        kernels.drive_step(self.table, t, 0.0)

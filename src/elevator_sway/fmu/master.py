@@ -19,7 +19,10 @@ import time as _time
 from pathlib import Path
 from typing import Any
 
+import numba.experimental.function_type  # noqa: F401  (first-class C functions in compiled code)
 import numpy as np
+from numba import njit, types
+from numba.core.types.function_type import WrapperAddressProtocol
 
 from ..experiments import experiment
 from ..parameters import Parameters
@@ -32,6 +35,50 @@ from .ssp import COMPONENTS, CONNECTIONS, experiment_parameters
 __all__ = ["FMUInstance", "Cosimulation", "CosimError", "cosimulate", "cosimulate_to_csv", "default_fmu_dir"]
 
 _STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
+
+
+class _CFunction(WrapperAddressProtocol):
+    """A C function at an address as a numba first-class function (pointers passed as int64)."""
+
+    def __init__(self, address: int, signature) -> None:
+        self._address, self._signature = int(address), signature
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self):
+        return self._signature
+
+
+_GET_SET = types.int32(types.int64, types.int64, types.int64, types.int64)  # fmi2Get/SetReal(c, vr, n, values)
+_DO_STEP = types.int32(types.int64, types.float64, types.float64, types.int32)  # fmi2DoStep(c, t, h, no_prior)
+
+
+@njit(cache=True)
+def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, vrs, counts, base, stride, at_in,
+                at_drive, k0, n_steps, h):
+    """The master's inner loop: ``n_steps`` Jacobi steps on the rows of one block (see Cosimulation.advance).
+
+    Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
+    4 elevator doStep, 5 reading the outputs).
+    """
+    no_prior = np.int32(1)  # noSetFMUStatePriorToCurrentPoint
+    for i in range(n_steps):
+        t = (k0 + i) * h
+        row = base + i * stride
+        if set_e(ce, vrs[0], counts[0], row + at_in) > 1:
+            return i, 1
+        if step_b(cb, t, h, no_prior) > 1:
+            return i, 2
+        if step_d(cd, t, h, no_prior) > 1:
+            return i, 3
+        if step_e(ce, t, h, no_prior) > 1:
+            return i, 4
+        row += stride
+        if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
+                or get_d(cd, vrs[3], counts[3], row + at_drive) > 1:
+            return i + 1, 5
+    return n_steps, 0
 
 
 class CosimError(RuntimeError):
@@ -166,6 +213,17 @@ class FMUInstance:
         """The FMU's own C function ``name`` (fmpy's ctypes prototype, without its per-call wrapper)."""
         return self.fmu._functions[name]
 
+    def address_call(self, name: str):
+        """The FMU's C function ``name`` (fmi2GetReal, fmi2SetReal or fmi2DoStep) for a compiled inner loop: a
+        numba first-class function taking plain addresses, ``f(component, vrs, n, values)`` or
+        ``f(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the status."""
+        address = ctypes.cast(self._raw(name), ctypes.c_void_p).value
+        return _CFunction(address, _DO_STEP if name == "fmi2DoStep" else _GET_SET)
+
+    def value_references(self, names: tuple[str, ...]) -> np.ndarray:
+        """The value references of ``names`` as a uint32 array (its address can be passed to the FMU)."""
+        return np.array([self.variables[n].valueReference for n in names], dtype=np.uint32)
+
     def do_step(self, t: float, h: float) -> None:
         """fmi2DoStep from t to t + h [s]; raises CosimError with the FMU's message above fmi2Warning."""
         if self._do_step is None:
@@ -233,17 +291,33 @@ class Cosimulation:
             start_inputs.update(zip(dst, self.u.tolist()))
             elevator.initialise(0.0, start_inputs)
             self._write_elevator = elevator.writer(dst)
-            self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS))
-            self._read_dt = elevator.reader(("solver.dt",))
+            self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
         except BaseException:
             self.close()
             raise
+        # the inner loop works on rows of [elevator outputs, solver.dt, the sources' outputs = elevator inputs]
+        self._vr_out = elevator.value_references(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
+        self._vr_in = elevator.value_references(dst)
+        self._vr_building = building.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
+        self._vr_drive = drive.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "drive"))
+        self._vrs = np.array([a.ctypes.data for a in (self._vr_in, self._vr_out, self._vr_building, self._vr_drive)])
+        counts = np.array([len(a) for a in (self._vr_in, self._vr_out, self._vr_building, self._vr_drive)])
+        self._calls = (*(elevator.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
+                       building.address_call("fmi2DoStep"), building.address_call("fmi2GetReal"),
+                       drive.address_call("fmi2DoStep"), drive.address_call("fmi2GetReal"),
+                       *(int(ctypes.cast(i.fmu.component, ctypes.c_void_p).value or 0)
+                         for i in (elevator, building, drive)), self._vrs, counts)
+        n_out = len(ELEVATOR_OUTPUTS)
+        self._n_out = n_out
+        self._width = n_out + 1 + len(dst)
+        self.last = np.concatenate([self._read_elevator(), self.u])  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
-        self._in_idx = [col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]]
+        self._in_idx = np.array([col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]])
+        self._src_idx = n_out + 1 + np.array([0, 2, 3, 4])
         self.k = 0  # communication steps taken
         self.dt_min = math.inf
-        self.initial_row = self._row(0.0)
+        self.initial_row = self._rows(self.last[None, :], np.array([0.0]))[0]
 
     @property
     def time(self) -> float:
@@ -253,30 +327,43 @@ class Cosimulation:
     def _sources(self) -> np.ndarray:
         return np.concatenate([self._read_building(), self._read_drive()])
 
-    def _row(self, t: float) -> np.ndarray:
-        row = np.empty(len(COLUMNS))
-        row[0] = t
-        row[self._out_idx] = self._read_elevator()
-        row[self._in_idx] = self.u[[0, 2, 3, 4]]
-        return row
+    def _rows(self, raw: np.ndarray, times: np.ndarray) -> np.ndarray:
+        """Rows over :data:`COLUMNS` from inner-loop rows ``raw`` at ``times`` [s]."""
+        rows = np.empty((raw.shape[0], len(COLUMNS)))
+        rows[:, 0] = times
+        rows[:, self._out_idx] = raw[:, :self._n_out]
+        rows[:, self._in_idx] = raw[:, self._src_idx]
+        return rows
 
     def advance(self, n_steps: int, every: int = 1) -> np.ndarray:
-        """Take ``n_steps`` communication steps; returns the rows (:data:`COLUMNS`) of every ``every``-th step."""
+        """Take ``n_steps`` communication steps; returns the rows (:data:`COLUMNS`) of every ``every``-th step.
+
+        Each step sets the elevator's inputs to the sources' outputs at t, steps the three FMUs from t to t + h
+        and reads the outputs at t + h, with the FMI calls made on addresses into one preallocated block.
+        """
         building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
-        rows = []
         h = self.step
-        for _ in range(n_steps):
-            t = self.k * h
-            self._write_elevator(self.u)
-            building.do_step(t, h)
-            drive.do_step(t, h)
-            elevator.do_step(t, h)
-            self.k += 1
-            self.u = self._sources()
-            self.dt_min = min(self.dt_min, float(self._read_dt()[0]))
-            if self.k % every == 0:
-                rows.append(self._row(self.k * h))
-        return np.array(rows).reshape(-1, len(COLUMNS))
+        raw = np.empty((n_steps + 1, self._width))
+        raw[0] = self.last
+        at_in = 8 * (self._n_out + 1)  # elevator inputs = sources' outputs, in the row of t
+        k0 = self.k
+        done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in,
+                                   at_in + 8 * len(self._vr_building), k0, n_steps, h)
+        self.k = k0 + done
+        if failed:
+            inst, what = {1: (elevator, "setting its inputs"), 2: (building, "doStep"), 3: (drive, "doStep"),
+                          4: (elevator, "doStep"), 5: (elevator, "reading the outputs")}[failed]
+            if failed == 5:
+                inst = next((i for i in (elevator, building, drive) if i.last_error() != "no message logged"), inst)
+            raise CosimError(f"{inst.name}: {what} at t = {(k0 + done) * h:.6g} s failed: {inst.last_error()}")
+        n_out = self._n_out
+        self.last = raw[n_steps].copy()
+        self.u = self.last[n_out + 1:].copy()
+        if n_steps:
+            self.dt_min = min(self.dt_min, float(raw[1:, n_out].min()))
+        first = (every - k0 % every) % every or every  # rows at k multiple of every
+        sel = np.arange(first, n_steps + 1, every)
+        return self._rows(raw[sel], (k0 + sel) * h)
 
     def checkpoint(self) -> bytes:
         """The whole co-simulation state as bytes (an npz archive: the FMUs' serialised states and the master's)."""
@@ -306,6 +393,7 @@ class Cosimulation:
                 finally:
                     inst.fmu.freeFMUstate(state)
             self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
+            self.last = np.concatenate([self._read_elevator(), self.u])
 
     def close(self) -> None:
         """Free the three FMU instances (safe to call twice)."""

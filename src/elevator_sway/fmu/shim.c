@@ -2,18 +2,26 @@
  *
  * Built by elevator_sway.fmu.shim for each FMU with
  *   -DLIBPYTHON="<libpython of the build machine>" -DREAL_NAME="<id>.pythonfmu.so" -DFAILED_VR=<vr of fmu.failed>
- * It does three things, and otherwise forwards every call unchanged:
+ * It does four things, and otherwise forwards every call unchanged:
  *  1. In a host without Python (a C/C++ master such as Ecos), it loads libpython with RTLD_GLOBAL before
  *     pythonfmu's library, which expects the Python C API in the global symbol scope. ELEVATOR_SWAY_LIBPYTHON
  *     overrides the library path. Such a host exits through _exit() after its own exit handlers, because the
  *     interpreter's finalisation (pythonfmu calls Py_FinalizeEx at exit) can crash in compiled extensions.
  *  2. Errors: the Python side never raises into the host; it marks the instance failed (Boolean fmu.failed)
- *     and logs why. After every setter, initialisation call and doStep the shim reads that flag and returns
- *     fmi2Error while it is set (pythonfmu alone would report OK or fmi2Discard).
- *  3. Nothing else: capability flags and variables are those of modelDescription.xml.
+ *     and logs why. After every setter, initialisation call, state restore and doStep taken in Python the shim
+ *     reads that flag and returns fmi2Error while it is set (pythonfmu alone would report OK or fmi2Discard).
+ *  3. The fast path (elevator_sway.fmu.fastpath): the Python slave publishes a compiled step function, its
+ *     table of arrays and the addresses of its bound Real variables. While published and not failed, fmi2DoStep
+ *     calls that function directly and fmi2GetReal / fmi2SetReal of those variables read and write them (with
+ *     the variables' ranges checked); a step the function declines, a value out of range and every other call
+ *     go to Python, which names what is wrong. The shim withdraws the fast path before every call that may
+ *     rebuild the Python side (initialisation, reset, state restore, a step taken in Python).
+ *  4. Nothing else: capability flags and variables are those of modelDescription.xml.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,24 +60,94 @@ static void* load_real(void)
 
 static void* sym(const char* name) { void* h = load_real(); return h ? dlsym(h, name) : NULL; }
 
+/* ---- instances and the fast path ------------------------------------------------------------------------ */
+#define ES_MAX_VARS 256
+#define ES_MAX_VR 8192
+#define ES_DONE 1
+enum { ES_SETTABLE = 1, ES_HAS_LO = 2, ES_LO_OPEN = 4, ES_HAS_HI = 8, ES_HI_OPEN = 16 };
+typedef int32_t (*es_step_fn)(int64_t* table, double t, double h);
+typedef struct { double* ptr; double lo, hi; int flags; } es_var;
+typedef struct {
+    fmi2Component real;  /* pythonfmu's instance */
+    int failed;          /* fmu.failed as last read */
+    int armed;           /* fast path published and valid */
+    es_step_fn step;
+    int64_t* table;
+    double* time;
+    int nvars;
+    es_var vars[ES_MAX_VARS];
+    int16_t slot[ES_MAX_VR]; /* value reference -> index into vars, -1 = not published */
+} Inst;
+
+static __thread Inst* es_claimable = NULL; /* the instance pythonfmu is constructing in this thread */
+
+/* Called by the Python slave while it is constructed (inside fmi2Instantiate or fmi2Reset). */
+FMI2_Export void* elevator_sway_shim_claim(void) { return es_claimable; }
+
+FMI2_Export int elevator_sway_shim_publish(void* handle, void* step, int64_t* table, double* time, int n,
+                                           const unsigned int* vrs, const int64_t* addrs, const double* lo,
+                                           const double* hi, const int* flags)
+{
+    Inst* in = (Inst*)handle;
+    in->armed = 0;
+    if (!step || !table || !time || n < 0 || n > ES_MAX_VARS) return 0;
+    for (int i = 0; i < n; ++i)
+        if (vrs[i] >= ES_MAX_VR) return 0;
+    memset(in->slot, 0xff, sizeof in->slot);
+    for (int i = 0; i < n; ++i) {
+        in->vars[i].ptr = (double*)(intptr_t)addrs[i];
+        in->vars[i].lo = lo[i];
+        in->vars[i].hi = hi[i];
+        in->vars[i].flags = flags[i];
+        in->slot[vrs[i]] = (int16_t)i;
+    }
+    in->nvars = n;
+    in->step = (es_step_fn)step;
+    in->table = table;
+    in->time = time;
+    in->armed = 1;
+    return 1;
+}
+
+static int es_value_ok(const es_var* v, double x)
+{
+    if (!isfinite(x)) return 0;
+    if (v->flags & ES_HAS_LO) { if ((v->flags & ES_LO_OPEN) ? !(x > v->lo) : !(x >= v->lo)) return 0; }
+    if (v->flags & ES_HAS_HI) { if ((v->flags & ES_HI_OPEN) ? !(x < v->hi) : !(x <= v->hi)) return 0; }
+    return 1;
+}
+
 static fmi2Status failed_check(fmi2Component c, fmi2Status s)
 {
     static fmi2GetBooleanTYPE* get = NULL;
     if (s == fmi2Fatal || c == NULL) return s;
+    Inst* in = (Inst*)c;
     if (!get) get = (fmi2GetBooleanTYPE*)sym("fmi2GetBoolean");
     if (!get) return fmi2Error;
     fmi2ValueReference vr = FAILED_VR;
     fmi2Boolean failed = fmi2False;
-    if (get(c, &vr, 1, &failed) > fmi2Warning) return fmi2Error;
+    if (get(in->real, &vr, 1, &failed) > fmi2Warning) { in->failed = 1; return fmi2Error; }
+    in->failed = failed ? 1 : 0;
     return failed ? fmi2Error : s;
 }
 
+/* FWD: forward as is. CHECKED: forward, then report fmi2Error while fmu.failed is set. REBUILDS: as CHECKED, with
+ * the fast path withdrawn first (the Python side re-publishes it when its arrays are ready). */
 #define FWD(NAME, PARAMS, ARGS) \
-    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; \
-        if (!f) f = (NAME##TYPE*)sym(#NAME); return f ? f ARGS : fmi2Error; }
+    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; if (!c) return fmi2Error; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        Inst* in_ = (Inst*)c; { fmi2Component c = in_->real; return f ARGS; } }
 #define CHECKED(NAME, PARAMS, ARGS) \
-    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; \
-        if (!f) f = (NAME##TYPE*)sym(#NAME); return f ? failed_check(c, f ARGS) : fmi2Error; }
+    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; if (!c) return fmi2Error; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        Inst* in_ = (Inst*)c; fmi2Status s_; { fmi2Component c = in_->real; s_ = f ARGS; } \
+        return failed_check((fmi2Component)in_, s_); }
+#define REBUILDS(NAME, PARAMS, ARGS) \
+    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; if (!c) return fmi2Error; \
+        ((Inst*)c)->armed = 0; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        Inst* in_ = (Inst*)c; fmi2Status s_; { fmi2Component c = in_->real; s_ = f ARGS; } \
+        return failed_check((fmi2Component)in_, s_); }
 
 FMI2_Export const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 FMI2_Export const char* fmi2GetVersion(void) { return fmi2Version; }
@@ -84,42 +162,108 @@ FMI2_Export fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2St
                        "cannot load the pythonfmu library or libpython (set ELEVATOR_SWAY_LIBPYTHON)");
         return NULL;
     }
-    return f(name, type, guid, resources, cb, visible, logging);
+    Inst* in = (Inst*)calloc(1, sizeof(Inst));
+    if (!in) return NULL;
+    es_claimable = in;
+    in->real = f(name, type, guid, resources, cb, visible, logging);
+    es_claimable = NULL;
+    if (!in->real) { free(in); return NULL; }
+    return (fmi2Component)in;
 }
 
 FMI2_Export void fmi2FreeInstance(fmi2Component c)
 {
     fmi2FreeInstanceTYPE* f = (fmi2FreeInstanceTYPE*)sym("fmi2FreeInstance");
-    if (f) f(c);
+    if (!c) return;
+    Inst* in = (Inst*)c;
+    in->armed = 0;
+    if (f) f(in->real);
+    free(in);
+}
+
+FMI2_Export fmi2Status fmi2Reset(fmi2Component c)
+{
+    static fmi2ResetTYPE* f = NULL;
+    if (!c) return fmi2Error;
+    Inst* in = (Inst*)c;
+    in->armed = 0;
+    if (!f) f = (fmi2ResetTYPE*)sym("fmi2Reset");
+    if (!f) return fmi2Error;
+    es_claimable = in; /* pythonfmu constructs a new Python object */
+    fmi2Status s = f(in->real);
+    es_claimable = NULL;
+    return failed_check(c, s);
 }
 
 FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_prior)
 {
     static fmi2DoStepTYPE* f = NULL;
+    if (!c) return fmi2Error;
+    Inst* in = (Inst*)c;
+    if (in->armed && !in->failed && in->step(in->table, t, h) == ES_DONE) {
+        *in->time = t + h;
+        return fmi2OK;
+    }
+    in->armed = 0;
     if (!f) f = (fmi2DoStepTYPE*)sym("fmi2DoStep");
     if (!f) return fmi2Error;
-    fmi2Status s = f(c, t, h, no_prior);
+    fmi2Status s = f(in->real, t, h, no_prior);
     if (s == fmi2Discard) s = fmi2Error; /* do_step returns False only when the instance failed */
     return failed_check(c, s);
 }
 
+FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[])
+{
+    static fmi2GetRealTYPE* f = NULL;
+    if (!c) return fmi2Error;
+    Inst* in = (Inst*)c;
+    if (in->armed) {
+        size_t i = 0;
+        for (; i < n; ++i) {
+            int k = vr[i] < ES_MAX_VR ? in->slot[vr[i]] : -1;
+            if (k < 0) break;
+            v[i] = *in->vars[k].ptr;
+        }
+        if (i == n) return fmi2OK;
+    }
+    if (!f) f = (fmi2GetRealTYPE*)sym("fmi2GetReal");
+    return f ? f(in->real, vr, n, v) : fmi2Error;
+}
+
+FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
+{
+    static fmi2SetRealTYPE* f = NULL;
+    if (!c) return fmi2Error;
+    Inst* in = (Inst*)c;
+    if (in->armed && !in->failed) {
+        size_t i = 0;
+        for (; i < n; ++i) {
+            int k = vr[i] < ES_MAX_VR ? in->slot[vr[i]] : -1;
+            if (k < 0 || !(in->vars[k].flags & ES_SETTABLE) || !es_value_ok(&in->vars[k], v[i])) break;
+        }
+        if (i == n) {
+            for (i = 0; i < n; ++i) *in->vars[in->slot[vr[i]]].ptr = v[i];
+            return fmi2OK;
+        }
+    }
+    if (!f) f = (fmi2SetRealTYPE*)sym("fmi2SetReal");
+    return f ? failed_check(c, f(in->real, vr, n, v)) : fmi2Error;
+}
+
 FWD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]), (c, on, n, cats))
-CHECKED(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tol_def, fmi2Real tol, fmi2Real t0, fmi2Boolean stop_def,
+REBUILDS(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tol_def, fmi2Real tol, fmi2Real t0, fmi2Boolean stop_def,
                               fmi2Real t1), (c, tol_def, tol, t0, stop_def, t1))
-CHECKED(fmi2EnterInitializationMode, (fmi2Component c), (c))
-CHECKED(fmi2ExitInitializationMode, (fmi2Component c), (c))
+REBUILDS(fmi2EnterInitializationMode, (fmi2Component c), (c))
+REBUILDS(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FWD(fmi2Terminate, (fmi2Component c), (c))
-FWD(fmi2Reset, (fmi2Component c), (c))
-FWD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (c, vr, n, v))
 FWD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
 FWD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
 FWD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
-CHECKED(fmi2SetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), (c, vr, n, v))
 CHECKED(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
 CHECKED(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
 CHECKED(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
 FWD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
-CHECKED(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+REBUILDS(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
 FWD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
 FWD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t* n), (c, s, n))
 FWD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))

@@ -14,6 +14,11 @@ What it adds to :class:`pythonfmu.Fmi2Slave`:
 - **Values are checked where they arrive.** A parameter or input outside its range, NaN or inf, or a fixed
   parameter set after initialisation, is refused with a message that names the variable, the value, the unit
   and the allowed range.
+- **A compiled fast path.** A subclass whose component has a compiled step (``component.fast_step``, the
+  address of a :data:`~elevator_sway.fmu.fastpath.STEP_SIGNATURE` function on ``component.table``) binds its
+  inputs and outputs to the component's arrays with :meth:`SafeSlave.bind`; after initialisation (and after every
+  step or state restore taken in Python) the slave publishes them to the C shim, which then runs fmi2DoStep,
+  fmi2GetReal and fmi2SetReal of those variables without Python (:mod:`elevator_sway.fmu.fastpath`).
 - **The whole state saves and restores.** ``fmi2GetFMUstate``/``fmi2SetFMUstate`` copy every value and the
   component's arrays; serialisation uses numpy's npz with ``allow_pickle=False`` and a JSON header (no pickle).
 """
@@ -23,6 +28,7 @@ import io
 import json
 import math
 import traceback
+from collections.abc import Iterator, MutableMapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,10 +36,14 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
-__all__ = ["SafeSlave", "VariableSpec", "FAILED_FLAG"]
+from .fastpath import HI_OPEN, LO_OPEN, SETTABLE, ShimLink
+
+__all__ = ["SafeSlave", "VariableSpec", "VariableStore", "FAILED_FLAG", "PYTHON_STEPS"]
 
 FAILED_FLAG = "fmu.failed"
 """Name of the local Boolean that is true while the instance is in error (read by the C shim)."""
+PYTHON_STEPS = "fmu.python_steps"
+"""Name of the local Integer that counts the communication steps taken in Python (not on the fast path)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +79,44 @@ class VariableSpec:
         return None
 
 
+class VariableStore(MutableMapping):
+    """The values of an FMU's variables by name; a bound variable lives in an element of a float64 array."""
+
+    def __init__(self) -> None:
+        self._plain: dict[str, Any] = {}
+        self._bound: dict[str, tuple[np.ndarray, int]] = {}
+
+    def bind(self, name: str, array: np.ndarray, index: int) -> None:
+        """From now on the value of ``name`` is ``array[index]`` (the array's current value stands)."""
+        if name not in self._plain:
+            raise KeyError(name)
+        self._bound[name] = (array, int(index))
+
+    def bound(self) -> dict[str, tuple[np.ndarray, int]]:
+        """The bound variables: name -> (array, index)."""
+        return dict(self._bound)
+
+    def __getitem__(self, name: str) -> Any:
+        b = self._bound.get(name)
+        return float(b[0][b[1]]) if b is not None else self._plain[name]
+
+    def __setitem__(self, name: str, value: Any) -> None:
+        b = self._bound.get(name)
+        if b is not None:
+            b[0][b[1]] = value
+        self._plain[name] = value
+
+    def __delitem__(self, name: str) -> None:
+        self._bound.pop(name, None)
+        del self._plain[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._plain)
+
+    def __len__(self) -> int:
+        return len(self._plain)
+
+
 class SafeSlave(Fmi2Slave):
     """Fmi2Slave whose callbacks never raise; subclasses declare variables and implement three hooks.
 
@@ -84,14 +132,20 @@ class SafeSlave(Fmi2Slave):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
-        self.values: dict[str, Any] = {}
+        self.values = VariableStore()
         self.specs: dict[str, VariableSpec] = {}
+        self.value_references: dict[str, int] = {}
         self.error: str | None = None
         self.initialised = False
         self.in_initialization = False
-        self.time = 0.0
+        self._time = np.zeros(1)  # [s]; an array: the shim's fast path advances it
+        # claimed now: the shim offers its instance only while pythonfmu constructs this object
+        self._shim = ShimLink(self.resources, type(self).__name__)
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
+        self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
+                     "others ran on the compiled fast path of the C shim (ELEVATOR_SWAY_FMU_FASTPATH=0 turns it off)",
+                     kind=int)
 
     # ---- declaring variables -------------------------------------------------------------------------------
     def declare(self, name: str, causality: str, start: Any, unit: str, description: str, lo: float | None = None,
@@ -116,7 +170,41 @@ class SafeSlave(Fmi2Slave):
                         initial=Fmi2Initial.calculated)
         else:
             raise ValueError(f"causality {causality!r}")
-        self.register_variable(cls(name, **args), nested=False)
+        var = cls(name, **args)
+        self.register_variable(var, nested=False)
+        self.value_references[name] = var.value_reference
+
+    def bind(self, name: str, array: np.ndarray, index: int) -> None:
+        """Keep the Real ``name`` in ``array[index]`` (a float64 array of the component, changed in place only):
+        the component's compiled step reads or writes it there, and so may the shim's fast path."""
+        if self.specs[name].kind is not float or self.specs[name].causality not in ("input", "output"):
+            raise ValueError(f"only Real inputs and outputs can be bound ({name})")
+        self.values.bind(name, array, index)
+
+    @property
+    def time(self) -> float:
+        """The instance's current communication point [s]."""
+        return float(self._time[0])
+
+    @time.setter
+    def time(self, value: float) -> None:
+        self._time[0] = value
+
+    def publish_fast_path(self) -> None:
+        """Arm the shim's fast path with the component's compiled step and the bound variables (if there is a
+        shim, a compiled step and no error). Called after initialisation and after every call taken in Python
+        that may have rebuilt the component; the shim disarms itself before any such call."""
+        component = getattr(self, "component", None)
+        step = getattr(component, "fast_step", None)
+        if not self._shim.active or step is None or not self.initialised or self.error is not None:
+            return
+        variables = []
+        for name, (array, index) in self.values.bound().items():
+            spec = self.specs[name]
+            flags = ((SETTABLE if spec.causality == "input" else 0) | (LO_OPEN if spec.min_open else 0)
+                     | (HI_OPEN if spec.max_open else 0))
+            variables.append((self.value_references[name], array, index, spec.min, spec.max, flags))
+        self._shim.publish(step, component.table, self._time, variables)
 
     def parameter_values(self) -> dict[str, Any]:
         """The current parameter values by name."""
@@ -164,6 +252,7 @@ class SafeSlave(Fmi2Slave):
         self._guard("initialisation", self.initialise)
         if self.error is None:
             self.initialised = True
+            self.publish_fast_path()
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         if self.error is not None:
@@ -171,6 +260,7 @@ class SafeSlave(Fmi2Slave):
         if not self.initialised:
             self.fail("doStep before initialisation (call fmi2EnterInitializationMode and fmi2ExitInitializationMode)")
             return False
+        self.values[PYTHON_STEPS] += 1
         outputs = self._guard(f"step at t = {current_time:.9g} s (h = {step_size:g} s)", self.advance,
                               float(current_time), float(step_size))
         if outputs is None:
@@ -179,6 +269,7 @@ class SafeSlave(Fmi2Slave):
             if name in self.values:
                 self.values[name] = value
         self.time = float(current_time) + float(step_size)
+        self.publish_fast_path()
         return True
 
     def terminate(self) -> None:
@@ -246,7 +337,7 @@ class SafeSlave(Fmi2Slave):
 
     # ---- FMU state -----------------------------------------------------------------------------------------
     def _get_fmu_state(self) -> dict[str, Any]:
-        meta = {"values": dict(self.values), "error": self.error, "initialised": self.initialised,
+        meta = {"values": dict(self.values.items()), "error": self.error, "initialised": self.initialised,
                 "time": self.time}
         arrays = {k: np.array(v, copy=True) for k, v in (self._guard("get state", self.component_state) or {}).items()}
         return {"meta": meta, "arrays": arrays}
@@ -254,7 +345,7 @@ class SafeSlave(Fmi2Slave):
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         def restore():
             meta = state["meta"]
-            self.values = dict(meta["values"])
+            self.values.update(meta["values"])
             self.error = meta["error"]
             self.initialised = bool(meta["initialised"])
             self.time = float(meta["time"])
@@ -262,6 +353,7 @@ class SafeSlave(Fmi2Slave):
                 self.restore_component_state({k: np.array(v, copy=True) for k, v in state["arrays"].items()})
 
         self._guard("set state", restore)
+        self.publish_fast_path()
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:

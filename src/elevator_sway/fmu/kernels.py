@@ -1,0 +1,242 @@
+"""Compiled communication steps of the three co-simulation components (see :mod:`elevator_sway.fmu.fastpath`).
+
+Each ``*_step(tab, t, h)`` advances one component from t to t + h [s] on the arrays of its
+:class:`~elevator_sway.fmu.fastpath.ArrayTable` and returns a step result (``DONE`` ...). The components in
+:mod:`elevator_sway.fmu.components` call them from Python (the slow path, which also names what is wrong when a
+step declines), and the ``*_FAST`` cfuncs wrap them for the C shim, so both paths compute the same numbers.
+The table layouts are the ``E_*``, ``B_*`` and ``D_*`` entry indices below.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import carray, cfunc, njit
+
+from ..profile import A_MAX_LIMIT, profile_at
+from ..solver import K_DT, K_STEPS, K_T, K_T0, N_COLS, STATUS_OK, advance
+from .fastpath import (
+    DECLINED,
+    DIVERGED,
+    DONE,
+    IN_PROGRESS,
+    MODEL_ENTRIES,
+    NEED_SETUP,
+    STEP_SIGNATURE,
+    f64_1d,
+    f64_2d,
+    unpack_model,
+)
+
+__all__ = ["dt_key", "elevator_step", "building_step", "drive_step", "elevator_inputs_ok", "building_outputs",
+           "ELEVATOR_FAST", "BUILDING_FAST", "DRIVE_FAST", "L_GRID"]
+
+L_GRID = 0.5
+"""Grid [m] of the rope-length ranges whose stability bounds are cached (a parked car reuses one)."""
+
+# ---- elevator: entries of its table ------------------------------------------------------------------------
+E_MODEL = 0
+E_X, E_V, E_A, E_A_PREV, E_CARRY, E_SHOES = range(MODEL_ENTRIES, MODEL_ENTRIES + 6)
+E_U = MODEL_ENTRIES + 6        # (7,) inputs given at t, in the order of system.INPUTS
+E_REACHED = MODEL_ENTRIES + 7  # (7,) input values the component had reached at its current time
+E_ROW = MODEL_ENTRIES + 8      # (N_COLS,) output row at the current time
+E_CFG = MODEL_ENTRIES + 9      # psi, phi, split_min, ratio_power, l_lo, l_hi, g, rho, m_car
+E_WORK = MODEL_ENTRIES + 10    # see W_*
+E_DT = MODEL_ENTRIES + 11      # (capacity, 4) cached steps: l_lo, l_hi, a_min, dt
+E_ENTRIES = MODEL_ENTRIES + 12
+W_STATUS, W_MIN_DT, W_N_DT, W_KEY, W_END = 0, 1, 2, 3, 6  # W_KEY: 3 values, W_END: 7 values
+W_SIZE = 13
+_Y, _VY, _L, _V, _A, _F = 0, 1, 2, 3, 4, 5
+
+# ---- building ----------------------------------------------------------------------------------------------
+B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(5)  # cfg: modal, A_roof, omega, t_start, zeta, participation, mass
+B_ENTRIES = 5                                   # state: t, q, q', forcing; in: ground.a, wind.F; out: y, v, a
+# prop: h, Phi (2x2 row-major), Gamma (2)
+
+# ---- drive -------------------------------------------------------------------------------------------------
+D_CFG, D_PROFILE, D_STATE, D_OUT = range(4)     # cfg: parked, l_parked; state: t; out: l, v, a, jerk
+D_ENTRIES = 4
+
+
+@njit(cache=True)
+def elevator_inputs_ok(u, cfg):
+    """True when the inputs (7,) are ones the model takes (the rules of ElevatorComponent.check_inputs)."""
+    s = 0.0
+    for j in range(7):
+        s += u[j]
+    if not math.isfinite(s):
+        return False
+    if not (cfg[4] - 1e-9 <= u[_L] <= cfg[5] + 1e-9):
+        return False
+    g, rho, m_car = cfg[6], cfg[7], cfg[8]
+    if not abs(u[_A]) < g:
+        return False
+    if u[_V] * u[_V] * rho < (m_car + rho * u[_L]) * (g - u[_A]):
+        return True
+    return abs(u[_V]) < math.sqrt((m_car + rho * u[_L]) * (g - u[_A]) / rho)
+
+
+@njit(cache=True)
+def dt_key(l_from, l_to, a, l_lo, l_hi):
+    """The cache key (lo [m], hi [m], a_min [m/s2]) of the Zhai step for a communication step from rope length
+    l_from to l_to [m] at acceleration a [m/s2]: the range widened to the L_GRID grid, inside [l_lo, l_hi],
+    and the acceleration no higher than -A_MAX_LIMIT (the profile's limit)."""
+    lo = max(l_lo, math.floor(min(l_from, l_to) / L_GRID) * L_GRID)
+    hi = min(l_hi, math.ceil(max(l_from, l_to) / L_GRID) * L_GRID)
+    return lo, hi, min(min(a, 0.0), -A_MAX_LIMIT)
+
+
+@njit(cache=True)
+def _cached_dt(table, n, lo, hi, a_min):
+    for i in range(n - 1, -1, -1):
+        if table[i, 0] == lo and table[i, 1] == hi and table[i, 2] == a_min:
+            return table[i, 3]
+    return 0.0
+
+
+@njit(cache=True)
+def elevator_step(tab, t, h):
+    """One communication step of the elevator from t to t + h [s] with the inputs of entry E_U given at t.
+
+    Inside the step the inputs are carried forward as y_roof + v_roof tau, l + v tau + a tau^2 / 2,
+    v + a tau (the actuator held) and blended from the values reached at t; the Zhai step is the cached one
+    for the rope lengths the step visits. Returns DONE, DECLINED (bad step or inputs; W_END holds the
+    carried-forward inputs at t + h), NEED_SETUP (no cached step for the key in W_KEY) or DIVERGED.
+    """
+    work = f64_1d(tab, E_WORK)
+    if work[W_STATUS] != 0.0:
+        return DIVERGED
+    carry = f64_1d(tab, E_CARRY)
+    u, reached, cfg = f64_1d(tab, E_U), f64_1d(tab, E_REACHED), f64_1d(tab, E_CFG)
+    if not (math.isfinite(h) and h > 0):
+        return DECLINED
+    if abs(t - carry[K_T]) > 1e-9 * max(1.0, abs(t)):
+        return DECLINED
+    if not elevator_inputs_ok(u, cfg):
+        return DECLINED
+    l_lo, l_hi = cfg[4], cfg[5]
+    c0 = np.empty(7)
+    c1 = np.empty(7)
+    for j in range(7):
+        offset = reached[j] - u[j] if j < _F else 0.0  # the actuator is held, not blended
+        c0[j] = u[j] + offset
+        c1[j] = -offset / h
+    c1[_Y] += u[_VY]
+    c1[_L] += u[_V]
+    c1[_V] += u[_A]
+    c2_l = 0.5 * u[_A]
+    end = work[W_END:W_END + 7]
+    for j in range(7):
+        end[j] = c0[j] + h * c1[j]
+    end[_L] = min(max(c0[_L] + h * (c1[_L] + h * c2_l), l_lo), l_hi)
+    if not elevator_inputs_ok(end, cfg):  # the carried-forward inputs are monotone over the step
+        return DECLINED
+    lo, hi, a_min = dt_key(reached[_L], end[_L], u[_A], l_lo, l_hi)
+    dt_limit = _cached_dt(f64_2d(tab, E_DT), int(work[W_N_DT]), lo, hi, a_min)
+    if dt_limit == 0.0:
+        work[W_KEY], work[W_KEY + 1], work[W_KEY + 2] = lo, hi, a_min
+        return NEED_SETUP
+    # equal Zhai steps of at most dt_limit to t + h
+    t0 = carry[K_T]
+    span = (t + h) - t0
+    n = max(1, math.ceil(span / dt_limit - 1e-9))
+    dt = span / n
+    inputs = np.empty((n + 1, 7))
+    for k in range(n + 1):
+        tau = (t0 + dt * k) - t
+        for j in range(7):
+            inputs[k, j] = c0[j] + tau * c1[j]
+        inputs[k, _L] = min(max(c0[_L] + tau * (c1[_L] + tau * c2_l), l_lo), l_hi)
+    work[W_STATUS] = IN_PROGRESS
+    work[W_MIN_DT] = min(work[W_MIN_DT], dt)
+    carry[K_T0] = t0
+    carry[K_STEPS] = 0.0
+    carry[K_DT] = dt
+    shoes = f64_2d(tab, E_SHOES)
+    row = f64_1d(tab, E_ROW)
+    records = np.empty((1, N_COLS))
+    status, _, shoes_out = advance(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV),
+                                   carry, shoes, n, dt, inputs, n, unpack_model(tab, E_MODEL), cfg[0], cfg[1],
+                                   cfg[2], cfg[3], records)
+    shoes[:, :] = shoes_out
+    if status != STATUS_OK:
+        work[W_STATUS] = float(status)
+        return DIVERGED
+    for j in range(7):
+        reached[j] = end[j]
+    row[:] = records[0]
+    work[W_STATUS] = 0.0
+    return DONE
+
+
+@njit(cache=True)
+def building_outputs(cfg, state, out):
+    """Roof y [m], v [m/s], a [m/s2] into ``out`` from the building's state (sine of t, or the oscillator)."""
+    w = cfg[2]
+    if cfg[0] == 0.0:
+        tau = state[0] - cfg[3]
+        if tau < 0:
+            out[0], out[1], out[2] = 0.0, 0.0, 0.0
+            return
+        y = cfg[1] * math.sin(w * tau)
+        out[0], out[1], out[2] = y, cfg[1] * w * math.cos(w * tau), -w * w * y
+        return
+    out[0], out[1] = state[1], state[2]
+    out[2] = -w * w * state[1] - 2 * cfg[4] * w * state[2] + state[3]
+
+
+@njit(cache=True)
+def building_step(tab, t, h):
+    """One communication step of the building from t to t + h [s], ground.a and wind.F held over it.
+
+    Returns DONE, DECLINED (an input not finite or |ground.a| > 100 m/s2), NEED_SETUP (no propagator for this
+    h) or DIVERGED (the oscillator left the floats; the state is kept).
+    """
+    cfg, state, inp, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_IN), f64_1d(tab, B_OUT)
+    ga, wind = inp[0], inp[1]
+    if not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
+        return DECLINED
+    if cfg[0] != 0.0:
+        prop = f64_1d(tab, B_PROP)
+        if prop[0] != h:
+            return NEED_SETUP
+        f = -cfg[5] * ga + wind / cfg[6]
+        q0 = prop[1] * state[1] + prop[2] * state[2] + prop[5] * f
+        q1 = prop[3] * state[1] + prop[4] * state[2] + prop[6] * f
+        if not (math.isfinite(q0) and math.isfinite(q1)):
+            return DIVERGED
+        state[1], state[2], state[3] = q0, q1, f
+    state[0] = t + h
+    building_outputs(cfg, state, out)
+    return DONE
+
+
+@njit(cache=True)
+def drive_step(tab, t, h):
+    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3] at t + h. Returns DONE."""
+    cfg, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
+    state[0] = t + h
+    if cfg[0] != 0.0:
+        out[0], out[1], out[2], out[3] = cfg[1], 0.0, 0.0, 0.0
+    else:
+        out[0], out[1], out[2], out[3] = profile_at(f64_1d(tab, D_PROFILE), state[0])
+    return DONE
+
+
+@cfunc(STEP_SIGNATURE, cache=True)
+def _elevator_fast(tab, t, h):
+    return elevator_step(carray(tab, (3 * E_ENTRIES,)), t, h)
+
+
+@cfunc(STEP_SIGNATURE, cache=True)
+def _building_fast(tab, t, h):
+    return building_step(carray(tab, (3 * B_ENTRIES,)), t, h)
+
+
+@cfunc(STEP_SIGNATURE, cache=True)
+def _drive_fast(tab, t, h):
+    return drive_step(carray(tab, (3 * D_ENTRIES,)), t, h)
+
+
+ELEVATOR_FAST, BUILDING_FAST, DRIVE_FAST = _elevator_fast.address, _building_fast.address, _drive_fast.address
+"""Addresses of the C step functions (STEP_SIGNATURE) for the shim."""

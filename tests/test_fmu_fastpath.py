@@ -1,0 +1,144 @@
+"""The FMUs' compiled fast path (fmu/fastpath.py, the C shim): same numbers as Python, engaged, and still safe."""
+from __future__ import annotations
+
+import ctypes
+
+import numpy as np
+import pytest
+
+from elevator_sway.fmu.fastpath import ArrayTable
+from elevator_sway.fmu.master import FMUInstance, cosimulate
+from elevator_sway.fmu.slave import PYTHON_STEPS, VariableStore
+
+pytest.importorskip("fmpy")
+
+FMI_OK, FMI_ERROR = 0, 3
+
+
+def _python_steps(inst: FMUInstance) -> int:
+    return int(inst.fmu.getInteger([inst.variables[PYTHON_STEPS].valueReference])[0])
+
+
+def _raw_set(inst: FMUInstance, name: str, value: float) -> int:
+    vr = (ctypes.c_uint * 1)(inst.variables[name].valueReference)
+    return inst._raw("fmi2SetReal")(inst.fmu.component, vr, 1, (ctypes.c_double * 1)(value))
+
+
+def _raw_step(inst: FMUInstance, t: float, h: float) -> int:
+    return inst._raw("fmi2DoStep")(inst.fmu.component, t, h, 1)
+
+
+@pytest.mark.parametrize("name, duration", [("up-5", 12.0), ("stationary-top", 3.0)])
+def test_fast_path_and_python_path_give_bit_identical_cosimulations(fmu_dir, monkeypatch, name, duration):
+    # up-5 moves: the fast path declines at every new 0.5 m cell of rope length (a stability bound to compute),
+    # so its run alternates between the two paths
+    fast = cosimulate(name, duration=duration, fmu_dir=fmu_dir, progress=False)
+    monkeypatch.setenv("ELEVATOR_SWAY_FMU_FASTPATH", "0")
+    slow = cosimulate(name, duration=duration, fmu_dir=fmu_dir, progress=False)
+    assert fast.data.shape == slow.data.shape
+    assert np.array_equal(fast.data, slow.data)
+    assert fast.dt == slow.dt
+
+
+@pytest.mark.parametrize("fmu, parameters", [("ElevatorRopeCarRail", {}), ("BuildingSway", {"excitation": 2}),
+                                             ("ElevatorDrive", {})])
+@pytest.mark.parametrize("enabled", [True, False])
+def test_fast_path_takes_the_steps_unless_switched_off(fmu_dir, monkeypatch, fmu, parameters, enabled):
+    if not enabled:
+        monkeypatch.setenv("ELEVATOR_SWAY_FMU_FASTPATH", "0")
+    with FMUInstance(fmu_dir / f"{fmu}.fmu", "x") as inst:
+        inst.initialise(0.0, parameters)
+        for k in range(200):
+            inst.do_step(k * 0.01, 0.01)
+        # BuildingSway's first modal step computes its propagator in Python; the elevator parked at one
+        # rope length has its stability bound from the start
+        python_steps = _python_steps(inst)
+        if enabled:
+            assert python_steps == (1 if fmu == "BuildingSway" else 0)
+        else:
+            assert python_steps == 200
+
+
+def test_fast_path_refuses_bad_values_with_the_pythons_message(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        assert _raw_step(e, 0.0, 0.01) == FMI_OK
+        assert _python_steps(e) == 0  # armed
+        assert _raw_set(e, "building.y_roof", 20.0) == FMI_ERROR
+        assert "building.y_roof = 20.0 m is outside its range [-10, 10] m" in e.last_error()
+        assert _raw_step(e, 0.01, 0.01) == FMI_ERROR  # stays failed: the fast path does not step a failed instance
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        assert _raw_step(e, 0.0, 0.01) == FMI_OK
+        assert _raw_set(e, "drive.a", float("inf")) == FMI_ERROR
+        assert "drive.a = inf m/s2 is not finite" in e.last_error()
+
+
+def test_divergence_on_the_fast_path_is_reported_as_fmi2error(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        assert _raw_step(e, 0.0, 0.01) == FMI_OK
+        assert _raw_set(e, "actuator.F", 1e9) == FMI_OK  # no range: a 1 GN push throws the car off the rails
+        status = [_raw_step(e, 0.01 * (k + 1), 0.01) for k in range(20)]
+        assert FMI_ERROR in status
+        assert "diverged" in e.last_error() and "beyond physical bounds" in e.last_error()
+        assert status[status.index(FMI_ERROR):] == [FMI_ERROR] * (20 - status.index(FMI_ERROR))
+
+
+def test_fast_path_rearms_after_state_restore_and_reset(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        _raw_set(e, "building.v_roof", 0.05)
+        read = e.reader(("car.y", "shoe.F_UL", "rope.y_mid"))
+        state = e.fmu.getFMUstate()
+        first = []
+        for k in range(30):
+            e.do_step(k * 0.01, 0.01)
+            first.append(read())
+        e.fmu.setFMUstate(state)
+        again = []
+        for k in range(30):
+            e.do_step(k * 0.01, 0.01)
+            again.append(read())
+        e.fmu.freeFMUstate(state)
+        assert np.array_equal(first, again)
+        assert _python_steps(e) == 0
+        e.fmu.reset()
+        e.initialise(0.0)
+        _raw_set(e, "building.v_roof", 0.05)
+        reset_run = []
+        for k in range(30):
+            e.do_step(k * 0.01, 0.01)
+            reset_run.append(read())
+        assert np.array_equal(first, reset_run)
+        assert _python_steps(e) == 0
+
+
+def test_variable_store_routes_bound_values_to_their_array():
+    store = VariableStore()
+    store["a"], store["b"] = 1.0, 2.0
+    arr = np.zeros(3)
+    arr[1] = 5.0
+    store.bind("b", arr, 1)
+    assert store["b"] == 5.0  # the array's value stands
+    store["b"] = 7.0
+    assert arr[1] == 7.0
+    arr[1] = 9.0
+    assert dict(store.items()) == {"a": 1.0, "b": 9.0}
+    with pytest.raises(KeyError):
+        store.bind("missing", arr, 0)
+
+
+def test_array_table_packs_addresses_and_shapes_and_refuses_what_a_kernel_cannot_use():
+    t = ArrayTable()
+    a, m = np.zeros(4), np.zeros((2, 3))
+    assert (t.add(a), t.add(m)) == (0, 1)
+    packed = t.packed()
+    assert packed.tolist() == [a.ctypes.data, 4, 1, m.ctypes.data, 2, 3]
+    for bad in (np.zeros(3, dtype=np.float32), np.zeros((4, 4))[:, 1], np.zeros((2, 2, 2))):
+        with pytest.raises(TypeError):
+            t.add(bad)
+    ro = np.zeros(2)
+    ro.flags.writeable = False
+    with pytest.raises(TypeError):
+        t.add(ro)
