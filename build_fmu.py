@@ -42,7 +42,9 @@ def documentation(name: str, cls, slave, folder: Path) -> Path:
 
     doc = ast.get_docstring(ast.parse((FMU_SRC / f"{name}.py").read_text())) or ""
     rows = "".join(
-        f"<tr><td><code>{html.escape(n)}</code></td><td>{s.causality}</td><td>{html.escape(s.unit)}</td>"
+        f"<tr><td><code>{html.escape(n)}</code></td><td>{s.causality}"
+        f"{(' (tunable)' if s.tunable else ' (fixed)') if s.causality == 'parameter' else ''}</td>"
+        f"<td>{html.escape(s.unit)}</td>"
         f"<td>{html.escape(s.range_text()) if s.kind is not bool else ''}</td><td>{html.escape(s.description)}</td></tr>"
         for n, s in slave.specs.items())
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{name}</title></head><body>"

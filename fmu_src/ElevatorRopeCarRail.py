@@ -4,6 +4,12 @@ A thin adapter: every equation lives in ``elevator_sway`` (shipped in the FMU's 
 :class:`elevator_sway.fmu.components.ElevatorComponent`. Inputs: the roof sway (building.y_roof,
 building.v_roof), the car's motion (drive.l, drive.v, drive.a) and an active guide force and moment
 (actuator.F, actuator.M). Left at their start values, the inputs park the car at the bottom landing.
+
+Parameters are tunable between communication points (a change acts from the next step on and the run continues
+from its state: a new N re-samples the rope, a new mode count projects the rails), except those that define the
+rails' FE model and the hoistway (H, l_span, rail_elements_per_span, E_rail, I_rail, rho_rail, k_b,
+storey_height, n_landings), which are fixed. On Linux the C shim runs doStep and the exchange of inputs and
+outputs on the compiled fast path, without Python; fmu.python_steps counts the steps that went through Python.
 """
 import elevator_sway_fmu_boot
 
@@ -13,7 +19,7 @@ import dataclasses  # noqa: E402
 
 from pythonfmu import DefaultExperiment  # noqa: E402
 
-from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, ElevatorComponent  # noqa: E402
+from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, RAIL_STRUCTURE, ElevatorComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 from elevator_sway.solver import COLUMNS, K_DT, UNITS  # noqa: E402
@@ -69,8 +75,10 @@ class ElevatorRopeCarRail(SafeSlave):
         for f in dataclasses.fields(Parameters):
             m = f.metadata
             kind = bool if f.type in (bool, "bool") else int if f.type in (int, "int") else float
-            self.declare(f.name, "parameter", f.default, m["unit"], m["description"], m["min"], m["max"], kind=kind,
-                         lo_open=m["min_open"], hi_open=m["max_open"])
+            structural = f.name in RAIL_STRUCTURE
+            text = m["description"] + (" (structural: fixed during a run)" if structural else "")
+            self.declare(f.name, "parameter", f.default, m["unit"], text, m["min"], m["max"], kind=kind,
+                         lo_open=m["min_open"], hi_open=m["max_open"], tunable=not structural)
         for name in INPUTS:
             start, unit, text, *bounds = _INPUTS[name]
             self.declare(name, "input", start, unit, text, *bounds)
@@ -82,7 +90,18 @@ class ElevatorRopeCarRail(SafeSlave):
 
     def initialise(self) -> None:
         params = Parameters(**self.parameter_values())
-        component = ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time)
+        self._adopt(ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time))
+
+    def retune(self) -> None:
+        """Tunable parameters changed: continue the state with the new parameters (ElevatorComponent.continued)."""
+        self._adopt(self.component.continued(Parameters(**self.parameter_values())))
+
+    def restore_component_state(self, arrays) -> None:
+        if self.component is None or self.component.params != Parameters(**self.parameter_values()):
+            self.initialise()  # the saved state belongs to other (tuned) parameters
+        self.component.set_state(arrays)
+
+    def _adopt(self, component: ElevatorComponent) -> None:
         self.component = component
         # the variables live in the component's arrays (its compiled step and the shim's fast path use them)
         for j, name in enumerate(INPUTS):

@@ -32,7 +32,12 @@ def test_ecos_runs_the_ssp_like_the_fmpy_master(built, tmp_path, name):
     from elevator_sway.fmu.ecos import run_ecos
 
     duration = 3.0 if name.startswith("stationary") else 8.0  # up-5 starts moving at t = 5 s
-    out = run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", name, duration, 0.01, tmp_path)
+    log: list[str] = []
+    out = run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", name, duration, 0.01, tmp_path, log=log)
+    # the FMUs' compiled fast path runs in the C++ host too (each logs when the shim armed it)
+    armed = {fmu for fmu in ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive")
+             for line in log if f"{fmu}.fmu" in line and "compiled fast path armed" in line}
+    assert armed == {"ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive"}
     ref = cosimulate(name, duration=duration, fmu_dir=built / "fmu", progress=False)
     t = out["time"]
     assert t[-1] == pytest.approx(duration)

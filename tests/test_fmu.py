@@ -10,6 +10,7 @@ import pytest
 
 import elevator_sway as es
 from elevator_sway import measures
+from elevator_sway.fmu.components import RAIL_STRUCTURE
 from elevator_sway.fmu.master import CosimError, FMUInstance, cosimulate
 from elevator_sway.parameters import parameter_table
 from helpers import drive_swayed, test_sway
@@ -58,7 +59,9 @@ def test_every_parameter_is_exposed_with_its_default_unit_and_range(fmu_dir):
     have = {v.name: v for v in md.modelVariables}
     for row in parameter_table():
         v = have[row["name"]]
-        assert v.causality == "parameter" and v.variability == "fixed"
+        # tunable, but for the rails' FE model and the hoistway, whose modes are the state's coordinates
+        assert v.causality == "parameter"
+        assert v.variability == ("fixed" if row["name"] in RAIL_STRUCTURE else "tunable"), row["name"]
         if v.type == "Real":
             assert v.unit == row["unit"]
             assert float(v.start) == pytest.approx(row["default"])
@@ -185,8 +188,8 @@ def test_unstable_dt_is_refused_at_initialisation(fmu_dir):
 
 def test_setting_a_fixed_parameter_after_initialisation_is_refused(fmu_dir):
     with _elevator(fmu_dir) as e:
-        assert _raw_set(e, "m_car", 3500.0) == FMI_ERROR
-        assert "m_car is a fixed parameter" in e.last_error()
+        assert _raw_set(e, "l_span", 3.0) == FMI_ERROR
+        assert "l_span is a fixed parameter" in e.last_error()
 
 
 def test_input_derivatives_are_not_supported(fmu_dir):

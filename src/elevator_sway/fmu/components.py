@@ -17,12 +17,16 @@ import math
 
 import numpy as np
 
+from .. import rail, system
 from ..experiments import ParkedDrive
 from ..parameters import ParameterError, Parameters
 from ..profile import PROFILE_TABLE_SIZE, Profile
 from ..solver import (
     COLUMNS,
+    K_DMOLD,
     K_DT,
+    K_FPREV,
+    K_PPREV,
     STATUS_NONFINITE,
     DivergenceError,
     InputError,
@@ -35,7 +39,8 @@ from . import kernels
 from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
 from .kernels import dt_key
 
-__all__ = ["ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS", "CUBIC_PARTICIPATION"]
+__all__ = ["RAIL_STRUCTURE", "ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS",
+           "CUBIC_PARTICIPATION"]
 
 # inputs in the order of system.INPUTS
 _L, _V, _A = 2, 3, 4
@@ -210,6 +215,42 @@ class ElevatorComponent:
                 self._raise_pending()
         raise RuntimeError("the elevator step found no cached stability bound after computing it")
 
+    def continued(self, params: Parameters) -> ElevatorComponent:
+        """A component with the parameters ``params`` that continues from this one's current state.
+
+        For a parameter change between communication points (FMI tunable parameters). The rails' FE model
+        (their span, elements, stiffness, mass, brackets) and the building height must stay the same. With the
+        same rope segments and rail modes the state carries over unchanged and the new parameters act from the
+        next step on, as an input jump would. A new N (``n_rope_segments``) re-samples the rope's displacement
+        and velocity on the new grid (linear between the nodes; the ends are the sheave and the hitch); a new
+        ``n_rail_modes`` projects the rails' displacement and velocity onto the new modes (q = Phi_new^T M
+        Phi_old q_old, exact for the modes both keep). The accelerations are then those of the new model at
+        that state. Raises ParameterError for a change of the rails' model or a dt the new model cannot take.
+        """
+        old, p0 = self.solver, self.params
+        for name in RAIL_STRUCTURE:
+            if getattr(params, name) != getattr(p0, name):
+                raise ParameterError(f"{name} cannot change during a run: it defines the rails' FE model or the "
+                                     "hoistway, whose modes are the state's coordinates (set it before "
+                                     "initialisation, or use fmi2Reset)")
+        new = ElevatorComponent(params, self.reached, t0=self.time)
+        s = new.solver
+        s.carry[:] = old.carry
+        new.u[:], new.row[:] = self.u, self.row
+        new.work[kernels.W_MIN_DT] = self.work[kernels.W_MIN_DT]
+        if params.n_rope_segments == p0.n_rope_segments and params.n_rail_modes == p0.n_rail_modes:
+            for name in ("X", "V", "A", "A_prev", "shoes"):
+                getattr(s, name)[...] = getattr(old, name)
+            return new
+        s.X[:] = _mapped_state(old.X, self, new, velocity=False)
+        s.V[:] = _mapped_state(old.V, self, new, velocity=True)
+        system.accelerations(s.X, s.V, self.reached, s.model, *system.new_scratch(s.model.n_modes), s.shoes, s.A)
+        s.A_prev[:] = s.A  # one-step restart, as at the start of a run
+        s.carry[K_FPREV:K_FPREV + 4] = s.shoes[:, system.S_FORCE]
+        s.carry[K_PPREV:K_PPREV + 4] = s.shoes[:, system.S_P]
+        s.carry[K_DMOLD:K_DMOLD + 4] = s.shoes[:, system.S_MODAL]
+        return new
+
     def get_state(self) -> dict[str, np.ndarray]:
         """An independent copy of the complete internal state (arrays) for FMU state save/restore."""
         state = self.solver.get_state()
@@ -233,6 +274,32 @@ class ElevatorComponent:
     def last_dt(self) -> float:
         """Zhai step of the last communication step [s]."""
         return float(self.solver.carry[K_DT])
+
+
+RAIL_STRUCTURE = ("H", "l_span", "rail_elements_per_span", "E_rail", "I_rail", "rho_rail", "k_b", "storey_height",
+                  "n_landings")
+"""Parameters that define the rails' FE model and the hoistway: they cannot change during a run
+(:meth:`ElevatorComponent.continued`)."""
+
+
+def _mapped_state(vec: np.ndarray, old: ElevatorComponent, new: ElevatorComponent, velocity: bool) -> np.ndarray:
+    """The displacements (or velocities) ``vec`` of ``old``'s state vector on ``new``'s rope grid and rail modes."""
+    lo, ln = old.solver.layout, new.solver.layout
+    mo, mn = old.solver.model, new.solver.model
+    out = np.zeros(ln.size)
+    y, vy, *_ = old.reached
+    out[ln.car_y], out[ln.car_theta] = vec[lo.car_y], vec[lo.car_theta]
+    # the rope: nodes xi = i / N with the sheave (psi(H) Y) and the hitch (upper shoe level) at the ends
+    sheave = mo.sheave_psi * (vy if velocity else y)
+    hitch = vec[lo.car_y] + mo.h_T * vec[lo.car_theta]
+    nodes = np.concatenate([[sheave], vec[lo.rope], [hitch]])
+    out[ln.rope] = np.interp(np.arange(1, mn.n_seg) / mn.n_seg, np.arange(mo.n_seg + 1) / mo.n_seg, nodes)
+    # the rails: the same FE model, so project the DOF motion onto the new mass-normalised modes
+    rail_old, rail_new = rail.rail_model(old.params), rail.rail_model(new.params)
+    P = rail_new.phi.T @ rail_new.mass @ rail_old.phi
+    out[ln.rail_left] = P @ vec[lo.rail_left]
+    out[ln.rail_right] = P @ vec[lo.rail_right]
+    return out
 
 
 class BuildingComponent:

@@ -41,11 +41,13 @@ def ecos_executable() -> Path:
 
 
 def run_ecos(ssp: str | os.PathLike, parameter_set: str, stop_time: float, step: float = 0.01,
-             workdir: str | os.PathLike = ".", timeout: float = 900.0) -> dict[str, np.ndarray]:
+             workdir: str | os.PathLike = ".", timeout: float = 900.0, log: list[str] | None = None
+             ) -> dict[str, np.ndarray]:
     """Run ``ecos simulate`` on ``ssp`` with a parameter set; returns {"component::variable": array} and "time".
 
     Runs in ``workdir`` (Ecos writes its CSV and extracts the FMUs there: TMPDIR is set to it). Raises
-    :class:`EcosError` with Ecos's output if it fails or if an FMU logged an fmi2Error.
+    :class:`EcosError` with Ecos's output if it fails or if an FMU logged an fmi2Error. ``log``: a list that
+    receives Ecos's debug log lines (with the FMUs' messages).
     """
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
@@ -55,12 +57,14 @@ def run_ecos(ssp: str | os.PathLike, parameter_set: str, stop_time: float, step:
            "--stopTime", repr(stop_time), "--parameterSet", parameter_set, "-l", "debug", "--debugLogging"]
     env = {**os.environ, "TMPDIR": str(workdir.resolve())}
     r = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True, timeout=timeout)
-    log = r.stdout + r.stderr
+    text = r.stdout + r.stderr
+    if log is not None:
+        log.extend(text.splitlines())
     if r.returncode != 0:
-        raise EcosError(f"ecos exited with {r.returncode}:\n{log[-3000:]}")
-    if f"Parameterset '{parameter_set}' applied" not in log:
-        raise EcosError(f"Ecos did not apply the parameter set {parameter_set!r}:\n{log[-3000:]}")
-    errors = [line for line in log.splitlines() if "fmi2Error" in line or "fmi2Fatal" in line]
+        raise EcosError(f"ecos exited with {r.returncode}:\n{text[-3000:]}")
+    if f"Parameterset '{parameter_set}' applied" not in text:
+        raise EcosError(f"Ecos did not apply the parameter set {parameter_set!r}:\n{text[-3000:]}")
+    errors = [line for line in text.splitlines() if "fmi2Error" in line or "fmi2Fatal" in line]
     if errors:
         raise EcosError("an FMU reported an error in Ecos:\n" + "\n".join(errors[:5]))
     path = workdir / f"{Path(ssp).stem}.csv"

@@ -7,6 +7,11 @@ ElevatorRopeCarRail, sets a named experiment's parameters (:func:`elevator_sway.
 initialises the sources first so that the elevator starts where the drive and the building are, then
 steps all three from t to t + h with the elevator's inputs taken from the other two at t (a Jacobi master,
 as Ecos is), and records the same columns as ``elevator-sway run``.
+
+fmpy loads, instantiates, initialises, saves and frees the FMUs; the stepping itself (set the elevator's
+inputs, three fmi2DoStep, read the outputs, every communication step) runs in a compiled loop
+(:func:`_steps_loop`) that calls the same FMI functions of the loaded binaries through their addresses and
+writes straight into one preallocated block of rows, so that the master adds next to nothing per step.
 """
 from __future__ import annotations
 

@@ -15,7 +15,8 @@
  *     calls that function directly and fmi2GetReal / fmi2SetReal of those variables read and write them (with
  *     the variables' ranges checked); a step the function declines, a value out of range and every other call
  *     go to Python, which names what is wrong. The shim withdraws the fast path before every call that may
- *     rebuild the Python side (initialisation, reset, state restore, a step taken in Python).
+ *     rebuild the Python side (initialisation, reset, state restore, a step taken in Python, a setter taken
+ *     in Python: a tunable parameter is applied by the next step, which then runs in Python).
  *  4. Nothing else: capability flags and variables are those of modelDescription.xml.
  */
 #define _GNU_SOURCE
@@ -246,6 +247,7 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
             return fmi2OK;
         }
     }
+    in->armed = 0; /* a parameter (tunable: applied by the next step, in Python) or a refused value */
     if (!f) f = (fmi2SetRealTYPE*)sym("fmi2SetReal");
     return f ? failed_check(c, f(in->real, vr, n, v)) : fmi2Error;
 }
@@ -259,9 +261,9 @@ FWD(fmi2Terminate, (fmi2Component c), (c))
 FWD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
 FWD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
 FWD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
-CHECKED(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
-CHECKED(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
-CHECKED(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
+REBUILDS(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
+REBUILDS(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
+REBUILDS(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
 FWD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
 REBUILDS(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
 FWD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))

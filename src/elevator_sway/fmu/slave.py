@@ -59,6 +59,7 @@ class VariableSpec:
     max: float | None = None
     min_open: bool = False
     max_open: bool = False
+    tunable: bool = False  # a parameter that may change between communication points
 
     def range_text(self) -> str:
         lo = "-inf" if self.min is None else f"{self.min:g}"
@@ -141,6 +142,8 @@ class SafeSlave(Fmi2Slave):
         self._time = np.zeros(1)  # [s]; an array: the shim's fast path advances it
         # claimed now: the shim offers its instance only while pythonfmu constructs this object
         self._shim = ShimLink(self.resources, type(self).__name__)
+        self._fast_logged = False
+        self.retune_pending = False  # a tunable parameter changed since the last step
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
         self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
@@ -149,15 +152,19 @@ class SafeSlave(Fmi2Slave):
 
     # ---- declaring variables -------------------------------------------------------------------------------
     def declare(self, name: str, causality: str, start: Any, unit: str, description: str, lo: float | None = None,
-                hi: float | None = None, kind: type = float, lo_open: bool = False, hi_open: bool = False) -> None:
-        """Register a variable: ``causality`` parameter (fixed), input, output or local; SI ``unit``."""
-        spec = VariableSpec(name, kind, causality, unit, description, lo, hi, lo_open, hi_open)
+                hi: float | None = None, kind: type = float, lo_open: bool = False, hi_open: bool = False,
+                tunable: bool = False) -> None:
+        """Register a variable: ``causality`` parameter (fixed, or ``tunable``: it may change between
+        communication points, and the subclass's ``retune`` applies it at the next step), input, output or
+        local; SI ``unit``."""
+        spec = VariableSpec(name, kind, causality, unit, description, lo, hi, lo_open, hi_open, tunable)
         self.specs[name] = spec
         self.values[name] = kind(start)
         cls = {float: Real, int: Integer, bool: Boolean}[kind]
         args: dict[str, Any] = {"description": description, "getter": lambda n=name: self.values[n]}
         if causality == "parameter":
-            args.update(causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+            args.update(causality=Fmi2Causality.parameter,
+                        variability=Fmi2Variability.tunable if tunable else Fmi2Variability.fixed,
                         initial=Fmi2Initial.exact, setter=lambda v, n=name: self._set(n, v))
         elif causality == "input":
             args.update(causality=Fmi2Causality.input, setter=lambda v, n=name: self._set(n, v),
@@ -204,7 +211,10 @@ class SafeSlave(Fmi2Slave):
             flags = ((SETTABLE if spec.causality == "input" else 0) | (LO_OPEN if spec.min_open else 0)
                      | (HI_OPEN if spec.max_open else 0))
             variables.append((self.value_references[name], array, index, spec.min, spec.max, flags))
-        self._shim.publish(step, component.table, self._time, variables)
+        if self._shim.publish(step, component.table, self._time, variables) and not self._fast_logged:
+            self._fast_logged = True
+            self.log(f"compiled fast path armed: fmi2DoStep and fmi2GetReal/SetReal of {len(variables)} variables "
+                     "run without Python", Fmi2Status.ok, "logAll")
 
     def parameter_values(self) -> dict[str, Any]:
         """The current parameter values by name."""
@@ -228,7 +238,7 @@ class SafeSlave(Fmi2Slave):
 
     def _set(self, name: str, value: Any) -> None:
         spec = self.specs[name]
-        if spec.causality == "parameter" and self.initialised:
+        if spec.causality == "parameter" and self.initialised and not spec.tunable:
             self.fail(f"{name} is a fixed parameter: it cannot change after initialisation (use fmi2Reset)")
             return
         value = spec.kind(value)
@@ -236,6 +246,8 @@ class SafeSlave(Fmi2Slave):
         if reason is not None:
             self.fail(reason)
             return
+        if spec.causality == "parameter" and self.initialised and value != self.values[name]:
+            self.retune_pending = True  # applied by the next step (the shim sends that step through Python)
         self.values[name] = value
 
     # ---- FMI callbacks -------------------------------------------------------------------------------------
@@ -261,6 +273,8 @@ class SafeSlave(Fmi2Slave):
             self.fail("doStep before initialisation (call fmi2EnterInitializationMode and fmi2ExitInitializationMode)")
             return False
         self.values[PYTHON_STEPS] += 1
+        if self.retune_pending and not self._apply_retune():
+            return False
         outputs = self._guard(f"step at t = {current_time:.9g} s (h = {step_size:g} s)", self.advance,
                               float(current_time), float(step_size))
         if outputs is None:
@@ -271,6 +285,11 @@ class SafeSlave(Fmi2Slave):
         self.time = float(current_time) + float(step_size)
         self.publish_fast_path()
         return True
+
+    def _apply_retune(self) -> bool:
+        self.retune_pending = False
+        self._guard("changing a tunable parameter", self.retune)
+        return self.error is None
 
     def terminate(self) -> None:
         pass
@@ -324,6 +343,12 @@ class SafeSlave(Fmi2Slave):
     def preview(self) -> None:
         """Compute the outputs from the current values during initialisation mode (default: nothing)."""
 
+    def retune(self) -> None:
+        """Apply changed tunable parameters (``self.values``) to the component, continuing its state; called
+        at the start of the next step. Raise to refuse (the message names why). Only subclasses that declare
+        tunable parameters need it."""
+        raise NotImplementedError("this FMU has no tunable parameters")
+
     def component_state(self) -> dict[str, np.ndarray]:
         """The arrays of ``self.component`` (its ``get_state()``), {} before initialisation."""
         component = getattr(self, "component", None)
@@ -337,6 +362,8 @@ class SafeSlave(Fmi2Slave):
 
     # ---- FMU state -----------------------------------------------------------------------------------------
     def _get_fmu_state(self) -> dict[str, Any]:
+        if self.retune_pending and self.error is None:
+            self._apply_retune()  # the saved arrays then belong to the saved parameters
         meta = {"values": dict(self.values.items()), "error": self.error, "initialised": self.initialised,
                 "time": self.time}
         arrays = {k: np.array(v, copy=True) for k, v in (self._guard("get state", self.component_state) or {}).items()}
@@ -347,6 +374,7 @@ class SafeSlave(Fmi2Slave):
             meta = state["meta"]
             self.values.update(meta["values"])
             self.error = meta["error"]
+            self.retune_pending = False
             self.initialised = bool(meta["initialised"])
             self.time = float(meta["time"])
             if self.initialised:
