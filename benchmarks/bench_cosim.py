@@ -2,7 +2,8 @@
 
     python benchmarks/bench_cosim.py [--fmu-dir build/fmu] [--duration 120] [--step 0.01]
 
-Prints, for ``stationary-bottom`` (warm, best of 3 each):
+Prints, for ``stationary-bottom`` (warm; best of 6 runs taken alternately for the monolithic run and the
+co-simulation, best of 3 for the rest):
 
 - the monolithic ``elevator_sway.simulate`` wall time and real-time factor,
 - the same experiment co-simulated through fmpy with BuildingSway, ElevatorDrive and ElevatorRopeCarRail at a
@@ -66,6 +67,18 @@ def best(fn, repeats=REPEATS):
     return min(times), out
 
 
+def interleaved(a, b, repeats=2 * REPEATS):
+    """Time ``a`` and ``b`` alternately ``repeats`` times; returns ((best a, its result), (best b, its result))."""
+    times: tuple[list, list] = ([], [])
+    results = [None, None]
+    for _ in range(repeats):
+        for i, fn in enumerate((a, b)):
+            t0 = time.perf_counter()
+            results[i] = fn()
+            times[i].append(time.perf_counter() - t0)
+    return (min(times[0]), results[0]), (min(times[1]), results[1])
+
+
 def load_time(fmu: Path, cache: Path) -> tuple[float, str]:
     env = {**os.environ, "ELEVATOR_SWAY_FMU_CACHE": str(cache)}
     r = subprocess.run([sys.executable, "-c", _LOAD_SCRIPT, str(fmu)], capture_output=True, text=True, env=env,
@@ -89,8 +102,10 @@ def main() -> int:
 
     es.simulate(name, duration=1.0, progress=False)
     cosimulate(name, duration=1.0, step=h, fmu_dir=fmu_dir, progress=False)
-    t_mono, mono = best(lambda: es.simulate(name, duration=T, progress=False))
-    t_co, co = best(lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
+    # interleaved, so that a burst of load on the shared machine hits both alike; best of each
+    (t_mono, mono), (t_co, co) = interleaved(lambda: es.simulate(name, duration=T, progress=False),
+                                             lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir,
+                                                                progress=False))
     os.environ["ELEVATOR_SWAY_FMU_FASTPATH"] = "0"
     t_slow, slow = best(lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
     del os.environ["ELEVATOR_SWAY_FMU_FASTPATH"]
@@ -124,9 +139,9 @@ def main() -> int:
              "exchange (1 set + 3 get)": 0.0}
     with Cosimulation(name, step=h, fmu_dir=fmu_dir) as cs:
         b, d, e = (cs.instances[c] for c in ("building", "drive", "elevator"))
-        set_e, step_e, get_e = (e.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"))
-        step_b, get_b = b.address_call("fmi2DoStep"), b.address_call("fmi2GetReal")
-        step_d, get_d = d.address_call("fmi2DoStep"), d.address_call("fmi2GetReal")
+        set_e, step_e, get_e = (e.c_function(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"))
+        step_b, get_b = b.c_function("fmi2DoStep"), b.c_function("fmi2GetReal")
+        step_d, get_d = d.c_function("fmi2DoStep"), d.c_function("fmi2GetReal")
         ce, cb, cd = e.fmu.component, b.fmu.component, d.fmu.component
         buf = np.zeros(64)
         at = buf.ctypes.data
@@ -151,7 +166,8 @@ def main() -> int:
             parts["BuildingSway doStep"] += c2 - c1
             parts["ElevatorDrive doStep"] += c3 - c2
             parts["ElevatorRopeCarRail doStep"] += c4 - c3
-    print("per communication step through the FMI calls (with the timer calls' own cost):")
+    print("per communication step, each FMI call timed from Python (ctypes and timer overhead included; the master's "
+          "own loop is compiled):")
     for k, v in parts.items():
         print(f"  {k:<28} {1e6 * v / n:6.1f} us")
 

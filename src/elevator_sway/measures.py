@@ -15,7 +15,6 @@ two measures that do converge are available at any output rate:
 from __future__ import annotations
 
 import numpy as np
-from scipy import signal
 
 __all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
            "steady_force_amplitude", "steady_window", "SHOES", "DEFAULT_CUTOFF"]
@@ -56,6 +55,8 @@ def low_passed(result, name: str, cutoff: float = DEFAULT_CUTOFF) -> tuple[np.nd
     fs = 1.0 / np.median(np.diff(t))
     if cutoff >= 0.5 * fs:
         raise ValueError(f"cutoff = {cutoff} Hz must lie below the Nyquist frequency {0.5 * fs:g} Hz of the output")
+    from scipy import signal  # here, not at import: scipy.signal costs 0.4 s, and an FMU loads the library
+
     sos = signal.butter(4, cutoff, fs=fs, output="sos")
     return t, signal.sosfiltfilt(sos, f) if f.size > 27 else f
 

@@ -15,6 +15,7 @@ writes straight into one preallocated block of rows, so that the master adds nex
 """
 from __future__ import annotations
 
+import atexit
 import ctypes
 import io
 import math
@@ -90,6 +91,33 @@ class CosimError(RuntimeError):
     """An FMU refused a call (fmi2Error or worse); the message carries what the FMU logged."""
 
 
+_UNPACKED: dict[tuple[str, int, int], tuple[Any, str]] = {}
+
+
+def _unpacked(path: Path) -> tuple[Any, str]:
+    """(model description, folder) of the FMU at ``path``, unpacked once per process and file version.
+
+    Instances of one FMU share its folder, as FMI allows (the binary is loaded once, each instance is its
+    own); the folders are removed when the process exits.
+    """
+    from fmpy import extract, read_model_description
+
+    st = path.stat()
+    key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+    hit = _UNPACKED.get(key)
+    if hit is None or not Path(hit[1]).is_dir():
+        if not _UNPACKED:
+            atexit.register(_remove_unpacked)
+        hit = _UNPACKED[key] = (read_model_description(str(path)), extract(str(path)))
+    return hit
+
+
+def _remove_unpacked() -> None:
+    for _, folder in _UNPACKED.values():
+        shutil.rmtree(folder, ignore_errors=True)
+    _UNPACKED.clear()
+
+
 class FMUInstance:
     """One instance of a co-simulation FMU, driven through fmpy's raw FMI 2.0 calls.
 
@@ -104,7 +132,6 @@ class FMUInstance:
     """
 
     def __init__(self, path: str | Path, instance_name: str, logging: bool = True) -> None:
-        from fmpy import extract, read_model_description
         from fmpy.fmi2 import (
             FMU2Slave,
             calloc,
@@ -120,10 +147,9 @@ class FMUInstance:
             raise FileNotFoundError(f"{path} does not exist: build the FMUs with 'python build_fmu.py'")
         self.path = path
         self.name = instance_name
-        self.md = read_model_description(str(path))
+        self.md, self.unzipdir = _unpacked(path)
         self.variables = {v.name: v for v in self.md.modelVariables}
         self.messages: list[tuple[str, str, str]] = []  # (status, category, message)
-        self.unzipdir = extract(str(path))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=instance_name)
 
@@ -218,10 +244,20 @@ class FMUInstance:
         """The FMU's own C function ``name`` (fmpy's ctypes prototype, without its per-call wrapper)."""
         return self.fmu._functions[name]
 
+    def c_function(self, name: str):
+        """The FMU's C function ``name`` (fmi2GetReal, fmi2SetReal or fmi2DoStep) as a ctypes function taking
+        plain addresses, ``f(component, vrs, n, values)`` or ``f(component, t, h, noSetFMUStatePriorToCurrentPoint)``
+        (no ctypes objects built per call); returns the status as an int."""
+        address = ctypes.cast(self._raw(name), ctypes.c_void_p).value
+        if name == "fmi2DoStep":
+            proto = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+        else:
+            proto = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p)
+        return proto(address)
+
     def address_call(self, name: str):
-        """The FMU's C function ``name`` (fmi2GetReal, fmi2SetReal or fmi2DoStep) for a compiled inner loop: a
-        numba first-class function taking plain addresses, ``f(component, vrs, n, values)`` or
-        ``f(component, t, h, noSetFMUStatePriorToCurrentPoint)``, returning the status."""
+        """:meth:`c_function` ``name`` as a numba first-class function, for a compiled inner loop (pointers as
+        int64)."""
         address = ctypes.cast(self._raw(name), ctypes.c_void_p).value
         return _CFunction(address, _DO_STEP if name == "fmi2DoStep" else _GET_SET)
 
@@ -239,7 +275,7 @@ class FMUInstance:
                              f"{_STATUS.get(status, status).capitalize()}: {self.last_error()}")
 
     def free(self) -> None:
-        """terminate, freeInstance and remove the extracted folder (safe to call twice)."""
+        """terminate and freeInstance (safe to call twice); the extracted folder stays for other instances."""
         if self._freed:
             return
         self._freed = True
@@ -253,7 +289,7 @@ class FMUInstance:
             self._cleanup()
 
     def _cleanup(self) -> None:
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
+        pass  # the unpacked FMU is shared by the process's instances and removed at exit (_unpacked)
 
     def __enter__(self) -> FMUInstance:
         return self
