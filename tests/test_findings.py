@@ -12,6 +12,7 @@ import pytest
 
 import elevator_sway as es
 from elevator_sway import measures, rope
+from elevator_sway.validation.figures import stage_windows
 
 P = es.Parameters()
 LANDINGS = {"bottom": 1, "middle": 28, "top": 55}
@@ -28,12 +29,9 @@ def table2():
 
 
 def _stages(result):
-    """(acceleration, cruise, deceleration) windows of a run [s]."""
-    pr = result.scenario.drive
-    tj, ta, tv = pr.times.t_j, pr.times.t_a, pr.times.t_v
-    acc = (pr.t_start, pr.t_start + 2 * tj + ta)
-    cruise = (acc[1], acc[1] + tv)
-    return acc, cruise, (cruise[1], cruise[1] + 2 * tj + ta)
+    """(acceleration, cruise, deceleration) windows of a run [s] (the report's windows)."""
+    w = stage_windows(result)
+    return w["acceleration"], w["cruise"], w["deceleration"]
 
 
 def _moving_peak_force(result):
@@ -109,7 +107,7 @@ def test_contact_force_during_travel_is_set_by_position_more_than_by_stage(table
     assert amp_up[1] > 2 * amp_up[0]  # cruise > acceleration near the bottom (reproduced for the up run)
     assert amp_up[2] > amp_up[1]  # but arrival in the upper shaft dominates
     assert amp_down[0] > amp_down[1] > amp_down[2]  # down: departure from the upper shaft dominates
-    # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 445 N vs 143 N
+    # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 442 N vs 143 N
     assert amp_up[1] > 2 * measures.steady_force_amplitude(parked["bottom"], "UL")
 
 
