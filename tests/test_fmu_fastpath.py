@@ -142,3 +142,39 @@ def test_array_table_packs_addresses_and_shapes_and_refuses_what_a_kernel_cannot
     ro.flags.writeable = False
     with pytest.raises(TypeError):
         t.add(ro)
+
+
+def test_a_failure_in_a_call_the_shim_forwards_stops_the_fast_path_too(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+        d.initialise(0.0)
+        d.do_step(0.0, 0.01)
+        vr = (ctypes.c_uint * 1)(d.variables[PYTHON_STEPS].valueReference)  # an Integer read as a Real
+        d._raw("fmi2GetReal")(d.fmu.component, vr, 1, (ctypes.c_double * 1)())
+        assert d.fmu.getBoolean([d.variables["fmu.failed"].valueReference])[0]
+        assert [_raw_step(d, 0.01 * k, 0.01) for k in range(1, 4)] == [FMI_ERROR] * 3
+
+
+@pytest.mark.parametrize("fmu, parameters, probe, real_parameter", [
+    ("ElevatorRopeCarRail", {}, ("car.y", "rope.y_mid"), "m_car"),
+    ("BuildingSway", {"excitation": 2}, ("y_roof", "v_roof"), "T1")])
+def test_a_state_restored_in_initialisation_mode_stands(fmu_dir, fmu, parameters, probe, real_parameter):
+    # (the shim must not be armed on the restored component while a getReal in initialisation mode could
+    # still replace it: the continuation then equals the original one)
+    with FMUInstance(fmu_dir / f"{fmu}.fmu", "x") as x:
+        x.initialise(0.0, parameters)
+        x.set({"building.v_roof": 0.05} if fmu == "ElevatorRopeCarRail" else {"ground.a": 1.0})
+        read = x.reader(probe)
+        for k in range(30):
+            x.do_step(k * 0.01, 0.01)
+        state = x.fmu.getFMUstate()
+        x.do_step(0.30, 0.01)
+        want = read()
+        x.fmu.reset()
+        x.fmu.setupExperiment(None, 0.0)
+        x.fmu.enterInitializationMode()
+        x.fmu.setFMUstate(state)
+        x.fmu.getReal([x.variables[real_parameter].valueReference])  # a read that goes through Python
+        x.fmu.exitInitializationMode()
+        x.do_step(0.30, 0.01)
+        assert np.array_equal(read(), want)
+        x.fmu.freeFMUstate(state)

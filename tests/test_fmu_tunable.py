@@ -71,8 +71,9 @@ def test_rope_and_rail_remapping_round_trips_exactly():
     # the 200-segment grid is part of the 400-segment one, and the 138 modes part of the 160
     back = comp.continued(p.replace(n_rope_segments=400, n_rail_modes=160)).continued(p)
     assert back.solver.X.shape == X.shape
-    assert np.allclose(back.solver.X, X, rtol=0, atol=1e-14 * np.abs(X).max())
-    assert np.allclose(back.solver.V, V, rtol=0, atol=1e-13 * np.abs(V).max())
+    # (to round-off: the residual flexibility is M-orthogonal to the kept modes to about 1e-13)
+    assert np.allclose(back.solver.X, X, rtol=0, atol=1e-12 * np.abs(X).max())
+    assert np.allclose(back.solver.V, V, rtol=0, atol=1e-12 * np.abs(V).max())
 
 
 def test_refused_changes_name_why(fmu_dir):
@@ -107,3 +108,29 @@ def test_state_saved_after_a_change_restores_into_a_fresh_instance(fmu_dir):
         n = b.fmu.getInteger([b.variables["n_rope_segments"].valueReference])[0]
     assert n == 120
     assert np.array_equal(want, got)
+
+
+def test_a_refused_pending_change_fails_the_state_save_that_applies_it(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        e.do_step(0.0, 0.01)
+        e.set({"dt": 0.04})  # in its range, far above the stability bound
+        state = ctypes.c_void_p()
+        assert e._raw("fmi2GetFMUstate")(e.fmu.component, ctypes.byref(state)) == FMI_ERROR
+        assert "dt = 0.04 s exceeds the stability bound" in e.last_error()
+
+
+def test_more_rail_modes_under_sway_keep_the_shoe_forces():
+    # the old model holds the dropped modes' static response to the sway and the shoe forces in its residual
+    # flexibility: the projection counts it, so the new modes start where the rails are (not at rest)
+    p = Parameters()
+    u = lambda t: [0.1 * np.sin(1.5 * t), 0.15 * np.cos(1.5 * t), p.rope_length_at_landing(1), 0.0, 0.0, 0.0, 0.0]  # noqa: E731
+    comp = ElevatorComponent(p, u(0.0))
+    for k in range(100):
+        comp.step(k * 0.01, 0.01, u(k * 0.01))
+    more, same = comp.continued(p.replace(n_rail_modes=276)), comp.continued(p)
+    for k in range(100, 103):
+        more.step(k * 0.01, 0.01, u(k * 0.01))
+        same.step(k * 0.01, 0.01, u(k * 0.01))
+        for s in ("UL", "UR", "LL", "LR"):
+            assert more.outputs[f"shoe.F_{s}"] == pytest.approx(same.outputs[f"shoe.F_{s}"], abs=2.0), (k, s)

@@ -223,9 +223,10 @@ class ElevatorComponent:
         same rope segments and rail modes the state carries over unchanged and the new parameters act from the
         next step on, as an input jump would. A new N (``n_rope_segments``) re-samples the rope's displacement
         and velocity on the new grid (linear between the nodes; the ends are the sheave and the hitch); a new
-        ``n_rail_modes`` projects the rails' displacement and velocity onto the new modes (q = Phi_new^T M
-        Phi_old q_old, exact for the modes both keep). The accelerations are then those of the new model at
-        that state. Raises ParameterError for a change of the rails' model or a dt the new model cannot take.
+        ``n_rail_modes`` projects the rails' displacement and velocity onto the new modes (q = Phi_new^T M u, u
+        the rails' DOF motion: the kept modes plus the dropped modes' static response to the sway and the shoe
+        forces). The accelerations are then those of the new model at that state. Raises ParameterError for a
+        change of the rails' model or a dt the new model cannot take.
         """
         old, p0 = self.solver, self.params
         for name in RAIL_STRUCTURE:
@@ -294,12 +295,38 @@ def _mapped_state(vec: np.ndarray, old: ElevatorComponent, new: ElevatorComponen
     hitch = vec[lo.car_y] + mo.h_T * vec[lo.car_theta]
     nodes = np.concatenate([[sheave], vec[lo.rope], [hitch]])
     out[ln.rope] = np.interp(np.arange(1, mn.n_seg) / mn.n_seg, np.arange(mo.n_seg + 1) / mo.n_seg, nodes)
-    # the rails: the same FE model, so project the DOF motion onto the new mass-normalised modes
-    rail_old, rail_new = rail.rail_model(old.params), rail.rail_model(new.params)
-    P = rail_new.phi.T @ rail_new.mass @ rail_old.phi
-    out[ln.rail_left] = P @ vec[lo.rail_left]
-    out[ln.rail_right] = P @ vec[lo.rail_right]
+    # the rails: the same FE model, so project their DOF motion onto the new mass-normalised modes; all modes are
+    # M-orthogonal, so the new model's own residual part (of the modes it drops) is not counted twice
+    mass = rail.rail_model(new.params).mass
+    for block, u in zip((ln.rail_left, ln.rail_right), _rail_motion(vec, old, velocity)):
+        out[block] = mn.phi.T @ (mass @ u)
     return out
+
+
+def _rail_motion(vec: np.ndarray, comp: ElevatorComponent, velocity: bool) -> tuple[np.ndarray, np.ndarray]:
+    """The motion of the left and right rails' FE DOFs [m, rad] (or their rates) in ``comp``'s state ``vec``:
+    the kept modes plus the static response of the dropped ones (residual flexibility, MODEL.md §6) to the roof
+    sway and to the shoe forces. For the rates the shoe forces' own rate is left out (its residual response is
+    quasi-static and small)."""
+    m, lay = comp.solver.model, comp.solver.layout
+    y, vy, l = comp.reached[0], comp.reached[1], comp.reached[2]
+    left = m.phi @ vec[lay.rail_left] + m.residual_bracket * (vy if velocity else y)
+    right = m.phi @ vec[lay.rail_right] + m.residual_bracket * (vy if velocity else y)
+    if not velocity:
+        z_up = m.H - l
+        up, low = _dof_weights(m, z_up), _dof_weights(m, z_up - m.h_T - m.h_B)
+        F = comp.solver.shoes[:, system.S_TOTAL]  # UL, UR, LL, LR; a left shoe loads its rail by -F
+        left += m.residual @ (-F[0] * up - F[2] * low)
+        right += m.residual @ (F[1] * up + F[3] * low)
+    return left, right
+
+
+def _dof_weights(model, z: float) -> np.ndarray:
+    """The rail's FE DOF vector of a unit point load at height z [m] (Hermite weights on its element)."""
+    e, n1, n2, n3, n4 = rail.hermite_weights_lookup(model.node_z, model.elem_lookup, model.lookup_step, z)
+    g = np.zeros(model.phi.shape[0])
+    g[2 * e:2 * e + 4] = n1, n2, n3, n4
+    return g
 
 
 class BuildingComponent:

@@ -173,6 +173,8 @@ class ShimLink:
         handle = claim()
         if not handle:
             return
+        lib.elevator_sway_shim_withdraw.restype = None
+        lib.elevator_sway_shim_withdraw.argtypes = [ctypes.c_void_p]
         lib.elevator_sway_shim_publish.restype = ctypes.c_int
         lib.elevator_sway_shim_publish.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
                                                    ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
@@ -185,16 +187,24 @@ class ShimLink:
         """True when a shim instance was claimed (the fast path can be published)."""
         return self.handle is not None
 
-    def publish(self, step_address: int, table: np.ndarray, time: np.ndarray,
+    def withdraw(self) -> None:
+        """Disarm the fast path (before the arrays it uses are replaced or freed, or when the instance fails)."""
+        if self.handle is not None:
+            self._lib.elevator_sway_shim_withdraw(self.handle)
+
+    def publish(self, step_address: int, component, time: np.ndarray,
                 variables: list[tuple[int, np.ndarray, int, float | None, float | None, int]]) -> bool:
-        """Arm the fast path: the step function, its table, the time slot [s] and the variables.
+        """Arm the fast path: the step function, the ``component`` whose ``table`` it steps, the time slot [s]
+        and the variables.
 
         ``variables``: (value reference, array, index, lo, hi, flags) with :data:`SETTABLE`, :data:`LO_OPEN`,
-        :data:`HI_OPEN` in flags (lo/hi None = unbounded). Everything passed stays referenced until the next
-        publish. Returns False if the shim refused (too many variables); then calls go through Python.
+        :data:`HI_OPEN` in flags (lo/hi None = unbounded). The component and everything passed stay referenced
+        until the next publish. Returns False if the shim refused (too many variables); then calls go through
+        Python.
         """
         if self.handle is None:
             return False
+        table = component.table
         n = len(variables)
         vrs = np.array([v[0] for v in variables], dtype=np.uint32)
         addrs = np.array([v[1].ctypes.data + 8 * v[2] for v in variables], dtype=np.int64)
@@ -202,7 +212,7 @@ class ShimLink:
         hi = np.array([np.inf if v[4] is None else v[4] for v in variables], dtype=np.float64)
         flags = np.array([v[5] | (HAS_LO if v[3] is not None else 0) | (HAS_HI if v[4] is not None else 0)
                           for v in variables], dtype=np.int32)
-        self._keep = (table, time, vrs, addrs, lo, hi, flags, [v[1] for v in variables])
+        self._keep = (component, table, time, vrs, addrs, lo, hi, flags, [v[1] for v in variables])
         ok = self._lib.elevator_sway_shim_publish(self.handle, step_address, table.ctypes.data, time.ctypes.data, n,
                                                   vrs.ctypes.data, addrs.ctypes.data, lo.ctypes.data, hi.ctypes.data,
                                                   flags.ctypes.data)

@@ -131,7 +131,8 @@ def elevator_step(tab, t, h):
     end[_L] = min(max(c0[_L] + h * (c1[_L] + h * c2_l), l_lo), l_hi)
     if not elevator_inputs_ok(end, cfg):  # the carried-forward inputs are monotone over the step
         return DECLINED
-    lo, hi, a_min = dt_key(reached[_L], end[_L], u[_A], l_lo, l_hi)
+    # over the step the acceleration runs from the value reached to the one given
+    lo, hi, a_min = dt_key(reached[_L], end[_L], min(reached[_A], u[_A]), l_lo, l_hi)
     dt_limit = _cached_dt(f64_2d(tab, E_DT), int(work[W_N_DT]), lo, hi, a_min)
     if dt_limit == 0.0:
         work[W_KEY], work[W_KEY + 1], work[W_KEY + 2] = lo, hi, a_min

@@ -357,6 +357,7 @@ class Cosimulation:
         self._in_idx = np.array([col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]])
         self._src_idx = n_out + 1 + np.array([0, 2, 3, 4])
         self.k = 0  # communication steps taken
+        self._failed = False
         self.dt_min = math.inf
         self.initial_row = self._rows(self.last[None, :], np.array([0.0]))[0]
 
@@ -382,6 +383,8 @@ class Cosimulation:
         Each step sets the elevator's inputs to the sources' outputs at t, steps the three FMUs from t to t + h
         and reads the outputs at t + h, with the FMI calls made on addresses into one preallocated block.
         """
+        if self._failed:
+            raise CosimError(f"an FMU failed at t = {self.time:.6g} s: restore() a checkpoint or start afresh")
         building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
         h = self.step
         raw = np.empty((n_steps + 1, self._width))
@@ -392,6 +395,7 @@ class Cosimulation:
                                    at_in + 8 * len(self._vr_building), k0, n_steps, h)
         self.k = k0 + done
         if failed:
+            self._failed = True  # the FMUs may stand at different times now
             inst, what = {1: (elevator, "setting its inputs"), 2: (building, "doStep"), 3: (drive, "doStep"),
                           4: (elevator, "doStep"), 5: (elevator, "reading the outputs")}[failed]
             if failed == 5:
@@ -434,6 +438,7 @@ class Cosimulation:
                 finally:
                     inst.fmu.freeFMUstate(state)
             self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
+            self._failed = False
             self.last = np.concatenate([self._read_elevator(), self.u])
 
     def close(self) -> None:

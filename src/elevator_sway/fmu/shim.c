@@ -110,6 +110,9 @@ FMI2_Export int elevator_sway_shim_publish(void* handle, void* step, int64_t* ta
     return 1;
 }
 
+/* Called by the Python slave before it replaces or frees the arrays it published, and when it fails. */
+FMI2_Export void elevator_sway_shim_withdraw(void* handle) { if (handle) ((Inst*)handle)->armed = 0; }
+
 static int es_value_ok(const es_var* v, double x)
 {
     if (!isfinite(x)) return 0;
@@ -264,7 +267,7 @@ FWD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fm
 REBUILDS(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
 REBUILDS(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
 REBUILDS(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
-FWD(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
+CHECKED(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
 REBUILDS(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
 FWD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
 FWD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t* n), (c, s, n))

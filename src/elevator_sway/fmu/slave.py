@@ -189,6 +189,18 @@ class SafeSlave(Fmi2Slave):
         self.values.bind(name, array, index)
 
     @property
+    def component(self):
+        """The FMI-free component behind the FMU (None before initialisation)."""
+        return self.__dict__.get("_component")
+
+    @component.setter
+    def component(self, value) -> None:
+        # the shim may hold the old component's array addresses: withdraw them before they can be freed
+        if getattr(self, "_shim", None) is not None and value is not self.__dict__.get("_component"):
+            self._shim.withdraw()
+        self.__dict__["_component"] = value
+
+    @property
     def time(self) -> float:
         """The instance's current communication point [s]."""
         return float(self._time[0])
@@ -201,9 +213,10 @@ class SafeSlave(Fmi2Slave):
         """Arm the shim's fast path with the component's compiled step and the bound variables (if there is a
         shim, a compiled step and no error). Called after initialisation and after every call taken in Python
         that may have rebuilt the component; the shim disarms itself before any such call."""
-        component = getattr(self, "component", None)
+        component = self.component
         step = getattr(component, "fast_step", None)
-        if not self._shim.active or step is None or not self.initialised or self.error is not None:
+        if (not self._shim.active or step is None or not self.initialised or self.error is not None
+                or self.in_initialization):
             return
         variables = []
         for name, (array, index) in self.values.bound().items():
@@ -211,7 +224,7 @@ class SafeSlave(Fmi2Slave):
             flags = ((SETTABLE if spec.causality == "input" else 0) | (LO_OPEN if spec.min_open else 0)
                      | (HI_OPEN if spec.max_open else 0))
             variables.append((self.value_references[name], array, index, spec.min, spec.max, flags))
-        if self._shim.publish(step, component.table, self._time, variables) and not self._fast_logged:
+        if self._shim.publish(step, component, self._time, variables) and not self._fast_logged:
             self._fast_logged = True
             self.log(f"compiled fast path armed: fmi2DoStep and fmi2GetReal/SetReal of {len(variables)} variables "
                      "run without Python", Fmi2Status.ok, "logAll")
@@ -226,6 +239,7 @@ class SafeSlave(Fmi2Slave):
         if self.error is None:
             self.error = message
             self.values[FAILED_FLAG] = True
+            self._shim.withdraw()  # a failed instance steps no more, not even on the fast path
             self.log(message, Fmi2Status.error)
 
     def _guard(self, what: str, fn, *args):
@@ -261,7 +275,8 @@ class SafeSlave(Fmi2Slave):
         self.in_initialization = False
         if self.error is not None:
             return
-        self._guard("initialisation", self.initialise)
+        if not self.initialised:  # (a state restored during initialisation mode stands)
+            self._guard("initialisation", self.initialise)
         if self.error is None:
             self.initialised = True
             self.publish_fast_path()
@@ -310,7 +325,7 @@ class SafeSlave(Fmi2Slave):
         """In initialisation mode a master may read outputs before exitInitializationMode (Ecos propagates the
         sources' outputs to the inputs there): compute them from the values set so far. A failure here is not an
         error yet (the parameters may be half set); exitInitializationMode reports it."""
-        if self.in_initialization and self.error is None:
+        if self.in_initialization and self.error is None and not self.initialised:
             try:
                 self.preview()
             except Exception:
@@ -355,9 +370,9 @@ class SafeSlave(Fmi2Slave):
         return component.get_state() if component is not None else {}
 
     def restore_component_state(self, arrays: dict[str, np.ndarray]) -> None:
-        """Rebuild ``self.component`` from the restored values if needed, then restore its arrays."""
-        if getattr(self, "component", None) is None:
-            self.initialise()
+        """Rebuild ``self.component`` from the restored values (its parameters may differ from the current
+        component's), then restore its arrays."""
+        self.initialise()
         self.component.set_state(arrays)
 
     # ---- FMU state -----------------------------------------------------------------------------------------
