@@ -96,11 +96,6 @@ class ElevatorRopeCarRail(SafeSlave):
         """Tunable parameters changed: continue the state with the new parameters (ElevatorComponent.continued)."""
         self._adopt(self.component.continued(Parameters(**self.parameter_values())))
 
-    def restore_component_state(self, arrays) -> None:
-        if self.component is None or self.component.params != Parameters(**self.parameter_values()):
-            self.initialise()  # the saved state belongs to other (tuned) parameters
-        self.component.set_state(arrays)
-
     def _adopt(self, component: ElevatorComponent) -> None:
         self.component = component
         # the variables live in the component's arrays (its compiled step and the shim's fast path use them)

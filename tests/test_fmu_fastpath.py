@@ -178,3 +178,60 @@ def test_a_state_restored_in_initialisation_mode_stands(fmu_dir, fmu, parameters
         x.do_step(0.30, 0.01)
         assert np.array_equal(read(), want)
         x.fmu.freeFMUstate(state)
+
+
+def _restore_in_initialisation_mode(x: FMUInstance, state) -> None:
+    x.fmu.reset()
+    x.fmu.setupExperiment(None, 0.0)
+    x.fmu.enterInitializationMode()
+    x.fmu.setFMUstate(state)
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_tunable_change_after_a_restore_in_initialisation_mode_is_applied(fmu_dir, monkeypatch, enabled):
+    if not enabled:
+        monkeypatch.setenv("ELEVATOR_SWAY_FMU_FASTPATH", "0")
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        e.set({"building.v_roof": 0.05})
+        read = e.reader(("car.y", "shoe.F_UL"))
+        for k in range(30):
+            e.do_step(k * 0.01, 0.01)
+        state = e.fmu.getFMUstate()
+        e.set({"m_car": 6000.0})  # the reference: the change applied to the running instance
+        for k in range(30, 60):
+            e.do_step(k * 0.01, 0.01)
+        want = read()
+        _restore_in_initialisation_mode(e, state)
+        e.set({"m_car": 6000.0})
+        e.fmu.exitInitializationMode()
+        for k in range(30, 60):
+            e.do_step(k * 0.01, 0.01)
+        assert np.array_equal(read(), want)
+        e.fmu.freeFMUstate(state)
+
+
+def test_a_fixed_parameter_set_after_a_restore_in_initialisation_mode_rebuilds_with_a_warning(fmu_dir):
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        b.initialise(0.0, {"excitation": 2})
+        b.set({"ground.a": 1.0})
+        for k in range(50):
+            b.do_step(k * 0.01, 0.01)
+        state = b.fmu.getFMUstate()
+        _restore_in_initialisation_mode(b, state)
+        b.set({"T1": 5.0})  # fixed parameters may be set in initialisation mode
+        b.fmu.exitInitializationMode()
+        assert any(s == "warning" and "restored state is dropped" in m for s, _, m in b.messages)
+        b.do_step(0.0, 0.01)  # initialised afresh: from rest at t = 0 with T1 = 5 s
+        assert b.fmu.getReal([b.variables["T1"].valueReference])[0] == 5.0
+        b.fmu.freeFMUstate(state)
+
+
+def test_a_getter_that_makes_the_instance_fail_says_so_and_later_getters_still_read(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+        d.initialise(0.0)
+        d.do_step(0.0, 0.01)
+        vr = (ctypes.c_uint * 1)(d.variables[PYTHON_STEPS].valueReference)  # an Integer read as a Real
+        assert d._raw("fmi2GetReal")(d.fmu.component, vr, 1, (ctypes.c_double * 1)()) == FMI_ERROR
+        assert d.fmu.getBoolean([d.variables["fmu.failed"].valueReference])[0]  # fmi2OK: reading stays allowed
+        assert d.reader(("l",))()[0] == pytest.approx(167.4)

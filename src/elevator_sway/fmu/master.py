@@ -426,6 +426,7 @@ class Cosimulation:
 
     def restore(self, blob: bytes) -> None:
         """Continue from a :meth:`checkpoint` of a co-simulation of the same experiment and parameters."""
+        self._failed = True  # until every FMU is restored
         with np.load(io.BytesIO(blob), allow_pickle=False) as z:
             k, step, dt_min = z["master"]
             if step != self.step:

@@ -135,6 +135,14 @@ static fmi2Status failed_check(fmi2Component c, fmi2Status s)
     return failed ? fmi2Error : s;
 }
 
+/* A call that only reads (getters, state copies): fmi2Error if this call made the instance fail; reading an
+ * instance that failed before stays possible (FMI 2.0 allows getters in the error state). */
+static fmi2Status read_check(fmi2Component c, fmi2Status s, int failed_before)
+{
+    fmi2Status r = failed_check(c, s);
+    return (r == fmi2Error && failed_before && s <= fmi2Warning) ? s : r;
+}
+
 /* FWD: forward as is. CHECKED: forward, then report fmi2Error while fmu.failed is set. REBUILDS: as CHECKED, with
  * the fast path withdrawn first (the Python side re-publishes it when its arrays are ready). */
 #define FWD(NAME, PARAMS, ARGS) \
@@ -146,6 +154,12 @@ static fmi2Status failed_check(fmi2Component c, fmi2Status s)
         if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
         Inst* in_ = (Inst*)c; fmi2Status s_; { fmi2Component c = in_->real; s_ = f ARGS; } \
         return failed_check((fmi2Component)in_, s_); }
+#define READS(NAME, PARAMS, ARGS) \
+    FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; if (!c) return fmi2Error; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        Inst* in_ = (Inst*)c; int before_ = in_->failed; fmi2Status s_; \
+        { fmi2Component c = in_->real; s_ = f ARGS; } \
+        return read_check((fmi2Component)in_, s_, before_); }
 #define REBUILDS(NAME, PARAMS, ARGS) \
     FMI2_Export fmi2Status NAME PARAMS { static NAME##TYPE* f = NULL; if (!c) return fmi2Error; \
         ((Inst*)c)->armed = 0; \
@@ -231,7 +245,9 @@ FMI2_Export fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[
         if (i == n) return fmi2OK;
     }
     if (!f) f = (fmi2GetRealTYPE*)sym("fmi2GetReal");
-    return f ? f(in->real, vr, n, v) : fmi2Error;
+    if (!f) return fmi2Error;
+    int before = in->failed;
+    return read_check(c, f(in->real, vr, n, v), before);
 }
 
 FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[])
@@ -261,18 +277,34 @@ REBUILDS(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tol_def, fmi2Real to
 REBUILDS(fmi2EnterInitializationMode, (fmi2Component c), (c))
 REBUILDS(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FWD(fmi2Terminate, (fmi2Component c), (c))
-FWD(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
-FWD(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
-FWD(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
+READS(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
+READS(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
+READS(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
 REBUILDS(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
 REBUILDS(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
 REBUILDS(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
-CHECKED(fmi2GetFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
+FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state)
+{
+    static fmi2GetFMUstateTYPE* f = NULL;
+    static fmi2FreeFMUstateTYPE* release = NULL;
+    if (!c || !state) return fmi2Error;
+    Inst* in = (Inst*)c;
+    if (!f) f = (fmi2GetFMUstateTYPE*)sym("fmi2GetFMUstate");
+    if (!release) release = (fmi2FreeFMUstateTYPE*)sym("fmi2FreeFMUstate");
+    if (!f) return fmi2Error;
+    int before = in->failed;
+    fmi2Status s = read_check(c, f(in->real, state), before);
+    if (s > fmi2Warning && *state && release) { /* the host frees no state it was refused */
+        release(in->real, state);
+        *state = NULL;
+    }
+    return s;
+}
 REBUILDS(fmi2SetFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
 FWD(fmi2FreeFMUstate, (fmi2Component c, fmi2FMUstate* s), (c, s))
-FWD(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t* n), (c, s, n))
-FWD(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))
-FWD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate* s), (c, b, n, s))
+READS(fmi2SerializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t* n), (c, s, n))
+READS(fmi2SerializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))
+READS(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate* s), (c, b, n, s))
 FWD(fmi2GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                    const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real df[]),
     (c, u, nu, z, nz, dv, df))

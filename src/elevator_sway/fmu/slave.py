@@ -144,6 +144,7 @@ class SafeSlave(Fmi2Slave):
         self._shim = ShimLink(self.resources, type(self).__name__)
         self._fast_logged = False
         self.retune_pending = False  # a tunable parameter changed since the last step
+        self._rebuild_pending = False  # a fixed parameter changed in initialisation mode after a state restore
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
         self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
@@ -199,6 +200,8 @@ class SafeSlave(Fmi2Slave):
         if getattr(self, "_shim", None) is not None and value is not self.__dict__.get("_component"):
             self._shim.withdraw()
         self.__dict__["_component"] = value
+        # the parameter values it stands for (a restored state of other parameters needs a new component)
+        self.__dict__["_component_parameters"] = self.parameter_values() if value is not None else None
 
     @property
     def time(self) -> float:
@@ -216,7 +219,7 @@ class SafeSlave(Fmi2Slave):
         component = self.component
         step = getattr(component, "fast_step", None)
         if (not self._shim.active or step is None or not self.initialised or self.error is not None
-                or self.in_initialization):
+                or self.in_initialization or self.retune_pending):
             return
         variables = []
         for name, (array, index) in self.values.bound().items():
@@ -252,7 +255,7 @@ class SafeSlave(Fmi2Slave):
 
     def _set(self, name: str, value: Any) -> None:
         spec = self.specs[name]
-        if spec.causality == "parameter" and self.initialised and not spec.tunable:
+        if spec.causality == "parameter" and self.initialised and not spec.tunable and not self.in_initialization:
             self.fail(f"{name} is a fixed parameter: it cannot change after initialisation (use fmi2Reset)")
             return
         value = spec.kind(value)
@@ -261,7 +264,10 @@ class SafeSlave(Fmi2Slave):
             self.fail(reason)
             return
         if spec.causality == "parameter" and self.initialised and value != self.values[name]:
-            self.retune_pending = True  # applied by the next step (the shim sends that step through Python)
+            if spec.tunable:
+                self.retune_pending = True  # applied by the next step (the shim sends that step through Python)
+            else:  # in initialisation mode after a state restore: exitInitializationMode rebuilds
+                self._rebuild_pending = True
         self.values[name] = value
 
     # ---- FMI callbacks -------------------------------------------------------------------------------------
@@ -275,7 +281,12 @@ class SafeSlave(Fmi2Slave):
         self.in_initialization = False
         if self.error is not None:
             return
-        if not self.initialised:  # (a state restored during initialisation mode stands)
+        if self.initialised and self._rebuild_pending:
+            self.log("a fixed parameter was set after the state restored in initialisation mode: the model is "
+                     "initialised afresh from the parameters and inputs, and the restored state is dropped",
+                     Fmi2Status.warning)
+        if not self.initialised or self._rebuild_pending:  # (else a state restored in initialisation mode stands)
+            self._rebuild_pending = self.retune_pending = False
             self._guard("initialisation", self.initialise)
         if self.error is None:
             self.initialised = True
@@ -370,9 +381,10 @@ class SafeSlave(Fmi2Slave):
         return component.get_state() if component is not None else {}
 
     def restore_component_state(self, arrays: dict[str, np.ndarray]) -> None:
-        """Rebuild ``self.component`` from the restored values (its parameters may differ from the current
-        component's), then restore its arrays."""
-        self.initialise()
+        """Rebuild ``self.component`` if the restored parameter values are not those it stands for, then restore
+        its arrays."""
+        if self.component is None or self.__dict__.get("_component_parameters") != self.parameter_values():
+            self.initialise()
         self.component.set_state(arrays)
 
     # ---- FMU state -----------------------------------------------------------------------------------------
@@ -389,7 +401,7 @@ class SafeSlave(Fmi2Slave):
             meta = state["meta"]
             self.values.update(meta["values"])
             self.error = meta["error"]
-            self.retune_pending = False
+            self.retune_pending = self._rebuild_pending = False
             self.initialised = bool(meta["initialised"])
             self.time = float(meta["time"])
             if self.initialised:
