@@ -77,6 +77,8 @@ class ElevatorRopeCarRail(SafeSlave):
             kind = bool if f.type in (bool, "bool") else int if f.type in (int, "int") else float
             structural = f.name in RAIL_STRUCTURE
             text = m["description"] + (" (structural: fixed during a run)" if structural else "")
+            if f.name in ("T1", "A_roof"):
+                text += " (not used by this FMU: the sway is the input building.y_roof)"
             self.declare(f.name, "parameter", f.default, m["unit"], text, m["min"], m["max"], kind=kind,
                          lo_open=m["min_open"], hi_open=m["max_open"], tunable=not structural)
         for name in INPUTS:

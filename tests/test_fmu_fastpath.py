@@ -235,3 +235,38 @@ def test_a_getter_that_makes_the_instance_fail_says_so_and_later_getters_still_r
         assert d._raw("fmi2GetReal")(d.fmu.component, vr, 1, (ctypes.c_double * 1)()) == FMI_ERROR
         assert d.fmu.getBoolean([d.variables["fmu.failed"].valueReference])[0]  # fmi2OK: reading stays allowed
         assert d.reader(("l",))()[0] == pytest.approx(167.4)
+
+
+@pytest.mark.parametrize("fmu, parameters", [("ElevatorRopeCarRail", {}), ("BuildingSway", {}),
+                                             ("BuildingSway", {"excitation": 2}), ("ElevatorDrive", {})])
+@pytest.mark.parametrize("t, h, why", [(0.05, 0.01, "does not match"), (0.01, 0.01, "does not match"),
+                                       (0.03, 0.0, "step size"), (0.03, -0.01, "step size"),
+                                       (0.03, float("nan"), "step size"), (0.03, float("inf"), "step size"),
+                                       (float("nan"), 0.01, "does not match")])
+@pytest.mark.parametrize("enabled", [True, False])
+def test_a_step_that_does_not_follow_on_is_refused_on_both_paths(fmu_dir, monkeypatch, fmu, parameters, t, h, why,
+                                                                  enabled):
+    if not enabled:
+        monkeypatch.setenv("ELEVATOR_SWAY_FMU_FASTPATH", "0")
+    with FMUInstance(fmu_dir / f"{fmu}.fmu", "x") as x:
+        x.initialise(0.0, parameters)
+        for k in range(3):
+            x.do_step(k * 0.01, 0.01)  # at t = 0.03 s now
+        assert _raw_step(x, t, h) == FMI_ERROR
+        assert why in x.last_error()
+
+
+def test_setting_an_output_is_refused_naming_it(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        assert _raw_set(e, "car.y", 0.1) == FMI_ERROR
+        assert "car.y is an output variable: it cannot be set" in e.last_error()
+
+
+def test_no_step_after_terminate(fmu_dir):
+    with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+        d.initialise(0.0)
+        d.do_step(0.0, 0.01)
+        d.fmu.terminate()
+        assert _raw_step(d, 0.01, 0.01) == FMI_ERROR
+        assert "after fmi2Terminate" in d.last_error()

@@ -39,7 +39,7 @@ from . import kernels
 from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
 from .kernels import dt_key
 
-__all__ = ["RAIL_STRUCTURE", "ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS",
+__all__ = ["check_step", "RAIL_STRUCTURE", "ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS",
            "CUBIC_PARTICIPATION"]
 
 # inputs in the order of system.INPUTS
@@ -192,11 +192,7 @@ class ElevatorComponent:
         if inputs is not None:
             self.u[:] = np.asarray(inputs, dtype=float).reshape(7)
         self._raise_pending()
-        if not (math.isfinite(h) and h > 0):
-            raise InputError(f"communication step size = {h!r} s must be > 0")
-        if abs(t - self.time) > 1e-9 * max(1.0, abs(t)):
-            raise InputError(f"communication point t = {t!r} s does not match the component's time "
-                             f"{self.time:.12g} s (steps must follow each other without gaps)")
+        check_step(t, h, self.time)
         self.check_inputs(self.u)
         for _ in range(3):
             try:
@@ -275,6 +271,17 @@ class ElevatorComponent:
     def last_dt(self) -> float:
         """Zhai step of the last communication step [s]."""
         return float(self.solver.carry[K_DT])
+
+
+def check_step(t: float, h: float, now: float) -> None:
+    """Raise :class:`~elevator_sway.solver.InputError` unless a component at time ``now`` [s] can step from
+    ``t`` over ``h`` [s] (the rule of :func:`elevator_sway.fmu.kernels.step_ok`)."""
+    if kernels.step_ok(float(t), float(h), float(now)):
+        return
+    if not (math.isfinite(h) and h > 0):
+        raise InputError(f"communication step size = {h!r} s must be > 0")
+    raise InputError(f"communication point t = {t!r} s does not match the component's time {now:.12g} s "
+                     "(steps must follow each other without gaps)")
 
 
 RAIL_STRUCTURE = ("H", "l_span", "rail_elements_per_span", "E_rail", "I_rail", "rho_rail", "k_b", "storey_height",
@@ -410,6 +417,7 @@ class BuildingComponent:
             self.inputs[0] = ground_a
         if wind_force is not None:
             self.inputs[1] = wind_force
+        check_step(t, h, self.t)
         ground_a, wind_force = self.inputs.tolist()
         for name, value in (("ground.a", ground_a), ("wind.F", wind_force)):
             if not math.isfinite(value):
@@ -462,7 +470,7 @@ class DriveComponent:
             table.add(a)
         self.table = table.packed()
         self._arrays = table
-        kernels.drive_step(self.table, float(t0), 0.0)
+        kernels.drive_outputs(self.table)
 
     fast_step = kernels.DRIVE_FAST
     """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
@@ -478,7 +486,9 @@ class DriveComponent:
         return dict(zip(("l", "v", "a", "jerk"), self.out.tolist()))
 
     def step(self, t: float, h: float) -> dict[str, float]:
-        """Advance to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3] there."""
+        """Advance from ``t`` (the current time) to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3]
+        there. Raises InputError for a step that does not follow on."""
+        check_step(t, h, self.t)
         kernels.drive_step(self.table, float(t), float(h))
         return self.outputs
 
@@ -486,5 +496,5 @@ class DriveComponent:
         return {"state": self.state.copy()}
 
     def set_state(self, state) -> None:
-        t = float(np.asarray(state["state"], dtype=float)[0])
-        kernels.drive_step(self.table, t, 0.0)
+        self.state[:] = np.asarray(state["state"], dtype=float)
+        kernels.drive_outputs(self.table)

@@ -28,7 +28,8 @@ from .fastpath import (
     unpack_model,
 )
 
-__all__ = ["dt_key", "elevator_step", "building_step", "drive_step", "elevator_inputs_ok", "building_outputs",
+__all__ = ["step_ok", "dt_key", "elevator_step", "building_step", "drive_step", "drive_outputs",
+           "elevator_inputs_ok", "building_outputs",
            "ELEVATOR_FAST", "BUILDING_FAST", "DRIVE_FAST", "L_GRID"]
 
 L_GRID = 0.5
@@ -56,6 +57,13 @@ B_ENTRIES = 5                                   # state: t, q, q', forcing; in: 
 # ---- drive -------------------------------------------------------------------------------------------------
 D_CFG, D_PROFILE, D_STATE, D_OUT = range(4)     # cfg: parked, l_parked; state: t; out: l, v, a, jerk
 D_ENTRIES = 4
+
+
+@njit(cache=True)
+def step_ok(t, h, now):
+    """True for a communication step from t over h [s] that a component at time ``now`` [s] can take: h finite
+    and > 0, t finite and equal to ``now`` to 1e-9 relative (steps follow each other without gaps)."""
+    return math.isfinite(h) and h > 0 and math.isfinite(t) and abs(t - now) <= 1e-9 * max(1.0, abs(t))
 
 
 @njit(cache=True)
@@ -108,9 +116,7 @@ def elevator_step(tab, t, h):
         return DIVERGED
     carry = f64_1d(tab, E_CARRY)
     u, reached, cfg = f64_1d(tab, E_U), f64_1d(tab, E_REACHED), f64_1d(tab, E_CFG)
-    if not (math.isfinite(h) and h > 0):
-        return DECLINED
-    if abs(t - carry[K_T]) > 1e-9 * max(1.0, abs(t)):
+    if not step_ok(t, h, carry[K_T]):
         return DECLINED
     if not elevator_inputs_ok(u, cfg):
         return DECLINED
@@ -195,7 +201,7 @@ def building_step(tab, t, h):
     """
     cfg, state, inp, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_IN), f64_1d(tab, B_OUT)
     ga, wind = inp[0], inp[1]
-    if not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
+    if not step_ok(t, h, state[0]) or not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
         return DECLINED
     if cfg[0] != 0.0:
         prop = f64_1d(tab, B_PROP)
@@ -213,14 +219,24 @@ def building_step(tab, t, h):
 
 
 @njit(cache=True)
-def drive_step(tab, t, h):
-    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3] at t + h. Returns DONE."""
+def drive_outputs(tab):
+    """l [m], v [m/s], a [m/s2], jerk [m/s3] of the drive at its current time into its output entry."""
     cfg, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
-    state[0] = t + h
     if cfg[0] != 0.0:
         out[0], out[1], out[2], out[3] = cfg[1], 0.0, 0.0, 0.0
     else:
         out[0], out[1], out[2], out[3] = profile_at(f64_1d(tab, D_PROFILE), state[0])
+
+
+@njit(cache=True)
+def drive_step(tab, t, h):
+    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3] at t + h. Returns DONE, or
+    DECLINED for a step that does not follow on (``step_ok``)."""
+    state = f64_1d(tab, D_STATE)
+    if not step_ok(t, h, state[0]):
+        return DECLINED
+    state[0] = t + h
+    drive_outputs(tab)
     return DONE
 
 

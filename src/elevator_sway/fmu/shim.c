@@ -2,11 +2,13 @@
  *
  * Built by elevator_sway.fmu.shim for each FMU with
  *   -DLIBPYTHON="<libpython of the build machine>" -DREAL_NAME="<id>.pythonfmu.so" -DFAILED_VR=<vr of fmu.failed>
+ *   -DNOFINALIZE_NAME="<id>.nofinalize.so"
  * It does four things, and otherwise forwards every call unchanged:
  *  1. In a host without Python (a C/C++ master such as Ecos), it loads libpython with RTLD_GLOBAL before
  *     pythonfmu's library, which expects the Python C API in the global symbol scope. ELEVATOR_SWAY_LIBPYTHON
- *     overrides the library path. Such a host exits through _exit() after its own exit handlers, because the
- *     interpreter's finalisation (pythonfmu calls Py_FinalizeEx at exit) can crash in compiled extensions.
+ *     overrides the library path. Before libpython it loads <id>.nofinalize.so (a no-op Py_FinalizeEx and
+ *     Py_Finalize) with RTLD_GLOBAL: pythonfmu finalises the interpreter at exit, which can crash in compiled
+ *     extensions, so the interpreter is left to the process's end and every host exit handler runs.
  *  2. Errors: the Python side never raises into the host; it marks the instance failed (Boolean fmu.failed)
  *     and logs why. After every setter, initialisation call, state restore and doStep taken in Python the shim
  *     reads that flag and returns fmi2Error while it is set (pythonfmu alone would report OK or fmi2Discard).
@@ -26,36 +28,39 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 #include "fmi2Functions.h"
 
 static void* real = NULL;
 
-static void exit_now(int status, void* arg) { (void)arg; fflush(NULL); _exit(status); }
+/* The path of a library beside this one. */
+static int sibling(const char* name, char* path, size_t size)
+{
+    Dl_info info;
+    if (!dladdr((void*)&sibling, &info) || !info.dli_fname) return 0;
+    strncpy(path, info.dli_fname, size - 1);
+    path[size - 1] = 0;
+    char* slash = strrchr(path, '/');
+    if (!slash) return 0;
+    snprintf(slash + 1, size - (size_t)(slash + 1 - path), "%s", name);
+    return 1;
+}
 
 static void* load_real(void)
 {
     if (real) return real;
-    int own_python = 0;
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) { /* no Python in this process yet */
+    char path[4096];
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) { /* no Python in this process yet: a C/C++ host */
+        /* pythonfmu finalises the interpreter it started when the process exits, and that crashes in compiled
+         * extensions (scipy): a no-op Py_FinalizeEx, first in the global scope, keeps it alive to the end */
+        if (sibling(NOFINALIZE_NAME, path, sizeof path) && !dlopen(path, RTLD_NOW | RTLD_GLOBAL))
+            fprintf(stderr, "[elevator-sway shim] %s\n", dlerror());
         const char* candidates[] = {getenv("ELEVATOR_SWAY_LIBPYTHON"), LIBPYTHON};
         for (int i = 0; i < 2; ++i)
-            if (candidates[i] && *candidates[i] && dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL)) { own_python = 1; break; }
+            if (candidates[i] && *candidates[i] && dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL)) break;
     }
-    Dl_info info;
-    if (!dladdr((void*)&load_real, &info) || !info.dli_fname) return NULL;
-    char path[4096];
-    strncpy(path, info.dli_fname, sizeof path - 1);
-    path[sizeof path - 1] = 0;
-    char* slash = strrchr(path, '/');
-    if (!slash) return NULL;
-    snprintf(slash + 1, sizeof path - (size_t)(slash + 1 - path), "%s", REAL_NAME);
+    if (!sibling(REAL_NAME, path, sizeof path)) return NULL;
     real = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (!real) fprintf(stderr, "[elevator-sway shim] %s\n", dlerror());
-    else if (own_python) {
-        dlopen(info.dli_fname, RTLD_NOW | RTLD_NODELETE); /* stay loaded until exit_now runs */
-        on_exit(exit_now, NULL);
-    }
     return real;
 }
 

@@ -145,6 +145,8 @@ class SafeSlave(Fmi2Slave):
         self._fast_logged = False
         self.retune_pending = False  # a tunable parameter changed since the last step
         self._rebuild_pending = False  # a fixed parameter changed in initialisation mode after a state restore
+        self.terminated = False
+        self.start_time = 0.0  # [s], of fmi2SetupExperiment
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
         self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
@@ -272,7 +274,7 @@ class SafeSlave(Fmi2Slave):
 
     # ---- FMI callbacks -------------------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
-        self.time = float(start_time)
+        self.time = self.start_time = float(start_time)
 
     def enter_initialization_mode(self) -> None:
         self.in_initialization = True
@@ -283,8 +285,9 @@ class SafeSlave(Fmi2Slave):
             return
         if self.initialised and self._rebuild_pending:
             self.log("a fixed parameter was set after the state restored in initialisation mode: the model is "
-                     "initialised afresh from the parameters and inputs, and the restored state is dropped",
-                     Fmi2Status.warning)
+                     "initialised afresh at the start time from the parameters and inputs, and the restored state "
+                     "is dropped", Fmi2Status.warning)
+            self.time = self.start_time
         if not self.initialised or self._rebuild_pending:  # (else a state restored in initialisation mode stands)
             self._rebuild_pending = self.retune_pending = False
             self._guard("initialisation", self.initialise)
@@ -297,6 +300,9 @@ class SafeSlave(Fmi2Slave):
             return False
         if not self.initialised:
             self.fail("doStep before initialisation (call fmi2EnterInitializationMode and fmi2ExitInitializationMode)")
+            return False
+        if self.terminated:
+            self.fail("doStep after fmi2Terminate (fmi2Reset starts afresh)")
             return False
         self.values[PYTHON_STEPS] += 1
         if self.retune_pending and not self._apply_retune():
@@ -318,19 +324,37 @@ class SafeSlave(Fmi2Slave):
         return self.error is None
 
     def terminate(self) -> None:
-        pass
+        self._shim.withdraw()
+        self.terminated = True
+
+    def _settable(self, vrs) -> bool:
+        """False (and the instance failed, naming the variable) if one of ``vrs`` is not a parameter or input."""
+        for vr in vrs:
+            var = self.vars.get(vr)
+            spec = self.specs.get(var.name) if var is not None else None
+            if spec is None:
+                self.fail(f"no variable has the value reference {vr}")
+                return False
+            if spec.causality not in ("parameter", "input"):
+                self.fail(f"{spec.name} is an {spec.causality} variable: it cannot be set")
+                return False
+        return True
 
     def set_real(self, vrs, values) -> None:
-        self._guard("fmi2SetReal", super().set_real, vrs, values)
+        if self._settable(vrs):
+            self._guard("fmi2SetReal", super().set_real, vrs, values)
 
     def set_integer(self, vrs, values) -> None:
-        self._guard("fmi2SetInteger", super().set_integer, vrs, values)
+        if self._settable(vrs):
+            self._guard("fmi2SetInteger", super().set_integer, vrs, values)
 
     def set_boolean(self, vrs, values) -> None:
-        self._guard("fmi2SetBoolean", super().set_boolean, vrs, values)
+        if self._settable(vrs):
+            self._guard("fmi2SetBoolean", super().set_boolean, vrs, values)
 
     def set_string(self, vrs, values) -> None:
-        self._guard("fmi2SetString", super().set_string, vrs, values)
+        if self._settable(vrs):
+            self._guard("fmi2SetString", super().set_string, vrs, values)
 
     def _preview_outputs(self) -> None:
         """In initialisation mode a master may read outputs before exitInitializationMode (Ecos propagates the
