@@ -1,4 +1,5 @@
-"""The SSP runs in Ecos, an independent C++ co-simulation master, and agrees with the fmpy master."""
+"""The SSP runs in Ecos, an independent C++ co-simulation master, and agrees with the fmpy master; a C host
+exits normally."""
 from __future__ import annotations
 
 import zipfile
@@ -48,3 +49,43 @@ def test_ecos_runs_the_ssp_like_the_fmpy_master(built, tmp_path, name):
                      ("plate.gap_UL", 2e-6)):
         assert np.allclose(out[f"elevator::{col}"], ref[col], rtol=1e-6, atol=tol), col
     assert np.abs(ref["rope.y_mid"]).max() > 1e-4  # something happened
+
+
+HOST_C = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+static FILE* out;
+static void before(void) { fputs("before\n", out); fclose(out); }
+static void after(void) { fputs("after\n", out); }
+int main(int argc, char** argv) {
+    out = fopen(argv[2], "w");
+    atexit(before);                      /* registered before the FMU's library loads */
+    void* h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!h) { fprintf(stderr, "%s\n", dlerror()); return 2; }
+    void (*free_instance)(void*) = (void (*)(void*))dlsym(h, "fmi2FreeInstance");
+    free_instance(NULL);                 /* loads libpython and pythonfmu's library behind the shim */
+    atexit(after);
+    return 0;
+}
+"""
+
+
+def test_a_c_host_exits_normally_with_all_its_exit_handlers(built, tmp_path):
+    # the shim keeps pythonfmu from finalising the interpreter at exit (a no-op Py_FinalizeEx) instead of
+    # leaving through _exit, which would skip the handlers the host registered before the FMU loaded
+    import shutil
+    import subprocess
+
+    gcc = shutil.which("gcc")
+    if gcc is None:
+        pytest.skip("needs gcc")
+    (tmp_path / "host.c").write_text(HOST_C)
+    subprocess.run([gcc, "-o", str(tmp_path / "host"), str(tmp_path / "host.c"), "-ldl"], check=True)
+    with zipfile.ZipFile(built / "fmu" / "ElevatorDrive.fmu") as z:
+        z.extractall(tmp_path / "fmu")
+    log = tmp_path / "exit.txt"
+    r = subprocess.run([str(tmp_path / "host"), str(tmp_path / "fmu" / "binaries" / "linux64" / "ElevatorDrive.so"),
+                        str(log)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert log.read_text() == "after\nbefore\n"
