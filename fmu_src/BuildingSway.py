@@ -58,7 +58,3 @@ class BuildingSway(SafeSlave):
 
     def preview(self):
         self.initialise()
-
-    def advance(self, t, h):
-        self.component.step(t, h)
-        return {}

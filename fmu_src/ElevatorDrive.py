@@ -55,7 +55,3 @@ class ElevatorDrive(SafeSlave):
 
     def preview(self):
         self.initialise()
-
-    def advance(self, t, h):
-        self.component.step(t, h)
-        return {}

@@ -106,7 +106,3 @@ class ElevatorRopeCarRail(SafeSlave):
         for name in ELEVATOR_OUTPUTS:
             self.bind(name, component.row, _COLUMN[name])
         self.bind("solver.dt", component.solver.carry, K_DT)
-
-    def advance(self, t, h):
-        self.component.step(t, h)
-        return {}

@@ -69,7 +69,7 @@ def _balance(params: Parameters, landing: int, amplitude: float, duration: float
     w_in, w_d = 0.0, dict.fromkeys(p_d, 0.0)
     dt = params.dt
     for _ in range(int(round(duration / dt))):
-        s.communication_step(s.time + dt, dt, lambda t: np.array([inputs(x) for x in t]), check_inputs=False)
+        s.run(s.time + dt, lambda t: np.array([inputs(x) for x in t]))
         q_in, q_d = _powers(s, inputs(s.time))
         w_in += 0.5 * (p_in + q_in) * dt
         for k in w_d:

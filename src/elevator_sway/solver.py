@@ -426,43 +426,6 @@ class Solver:
                 on_chunk(self.time)
         return out
 
-    def communication_step(self, t_end: float, dt_limit: float, input_fn: InputFn,
-                           chunk_steps: int = 20000, check_inputs: bool = True) -> np.ndarray:
-        """Advance from the current time to ``t_end`` [s] in equal steps of at most ``dt_limit`` [s].
-
-        For co-simulation: one call per communication step. The step count is
-        ceil((t_end - t) / dt_limit); ``input_fn`` maps the step times to the
-        inputs as in :meth:`run`. Returns the output row (:data:`COLUMNS`) at
-        ``t_end``. Raises :class:`InputError` or :class:`DivergenceError` as
-        :meth:`run` does; the state is then that of the last good chunk. ``check_inputs=False``: the caller has
-        checked the inputs (names a bad one before it shapes the step).
-        """
-        t0 = self.time
-        span = t_end - t0
-        if not span > 0:
-            raise InputError(f"communication step to t = {t_end!r} s from t = {t0:.9g} s: the step must be > 0 s")
-        if not dt_limit > 0:
-            raise ParameterError(f"dt_limit = {dt_limit!r} s must be > 0")
-        n_total = max(1, math.ceil(span / dt_limit - 1e-9))
-        dt = span / n_total
-        self.dt = min(self.dt, dt)
-        self.carry[K_T0] = t0
-        self.carry[K_STEPS] = 0.0
-        self.carry[K_DT] = dt
-        done = 0
-        row = np.empty((1, N_COLS))
-        while done < n_total:
-            n = min(chunk_steps, n_total - done)
-            t = t0 + dt * (done + np.arange(n + 1))
-            inputs = np.ascontiguousarray(input_fn(t), dtype=float)
-            if inputs.shape != (n + 1, len(system.INPUTS)):
-                raise InputError(f"input function returned shape {inputs.shape}, expected {(n + 1, 7)}")
-            if check_inputs:
-                self._check_inputs(t, inputs)
-            self._advance_chunk(n, dt, inputs, n, row)
-            done += n
-        return row[0].copy()
-
     def _advance_chunk(self, n: int, dt: float, inputs: np.ndarray, record_every: int, records: np.ndarray,
                        out: list | None = None) -> int:
         """Run the kernel for ``n`` steps; returns the rows recorded. Raises DivergenceError on a bad status

@@ -147,26 +147,25 @@ class ElevatorComponent:
     def check_inputs(self, u) -> None:
         """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take.
 
-        The same rules as :meth:`elevator_sway.solver.Solver._check_inputs` (finite, inside the hoistway,
-        |a| < g, below the rope's critical speed) on one row of Python floats, with the compiled step's
-        :func:`~elevator_sway.fmu.kernels.elevator_inputs_ok` as the judge of the limits.
+        The compiled :func:`~elevator_sway.fmu.kernels.elevator_inputs_ok` judges (finite, inside the hoistway,
+        |a| < g, below the rope's critical speed: the rules of :meth:`elevator_sway.solver.Solver._check_inputs`
+        on one row); this says which rule an input breaks.
         """
-        p = self.params
-        u = [float(x) for x in u]
-        if not math.isfinite(sum(u)):
-            for name, value in zip(INPUTS, u):
-                if not math.isfinite(value):
-                    raise InputError(f"{name} = {value!r} is not finite")
-        l_lo, l_hi = self._l_bounds
-        if not l_lo - 1e-9 <= u[_L] <= l_hi + 1e-9:
-            raise InputError(f"drive.l = {u[_L]!r} m is outside the hoistway: the rope length must lie in "
-                             f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
-        if not abs(u[_A]) < p.g:
-            raise InputError(f"drive.a = {u[_A]!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
-        if kernels.elevator_inputs_ok(np.array(u), self.cfg):
+        u = np.asarray(u, dtype=float).reshape(7)
+        if kernels.elevator_inputs_ok(u, self.cfg):
             return
-        v_crit = math.sqrt((p.m_car + p.rho * u[_L]) * (p.g - u[_A]) / p.rho)
-        raise InputError(f"drive.v = {u[_V]!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
+        p, (l_lo, l_hi) = self.params, self._l_bounds
+        for name, value in zip(INPUTS, u.tolist()):
+            if not math.isfinite(value):
+                raise InputError(f"{name} = {value!r} is not finite")
+        l, v, a = float(u[_L]), float(u[_V]), float(u[_A])
+        if not l_lo - 1e-9 <= l <= l_hi + 1e-9:
+            raise InputError(f"drive.l = {l!r} m is outside the hoistway: the rope length must lie in "
+                             f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
+        if not abs(a) < p.g:
+            raise InputError(f"drive.a = {a!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
+        v_crit = math.sqrt((p.m_car + p.rho * l) * (p.g - a) / p.rho)
+        raise InputError(f"drive.v = {v!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
                          "(MODEL.md §3 needs T - rho v^2 > 0)")
 
     def _raise_pending(self) -> None:

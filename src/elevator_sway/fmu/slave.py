@@ -126,7 +126,8 @@ class SafeSlave(Fmi2Slave):
     - ``initialise(self)``: build the component from the parameter and input values (``self.values``);
       called at the end of initialisation mode. Raise to refuse (the message is logged, the instance fails).
     - ``preview(self)``: optional; the outputs from the values set so far, when read in initialisation mode.
-    - ``advance(self, t, h)``: one communication step; return a dict of output values.
+    - ``advance(self, t, h)``: one communication step; return a dict of the unbound output values (the default
+      steps ``self.component`` and returns none: its outputs are bound to its arrays).
     - ``component_state(self)`` / ``restore_component_state(self, arrays)``: the component's arrays; the
       defaults use ``self.component.get_state()`` / ``set_state()``.
     """
@@ -387,7 +388,10 @@ class SafeSlave(Fmi2Slave):
     def initialise(self) -> None:  # pragma: no cover - overridden
         pass
 
-    def advance(self, t: float, h: float) -> dict[str, Any]:  # pragma: no cover - overridden
+    def advance(self, t: float, h: float) -> dict[str, Any]:
+        """One communication step; returns the values of outputs that are not bound (default: step the component,
+        whose outputs are bound to its arrays)."""
+        self.component.step(t, h)
         return {}
 
     def preview(self) -> None:
