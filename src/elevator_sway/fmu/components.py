@@ -86,7 +86,6 @@ class ElevatorComponent:
         # the stability bound is checked step by step for the rope lengths each step visits
         self.solver = Solver(params.replace(dt=0.0), float(u[_L]), l_range=(u[_L], u[_L]), t0=t0, inputs0=u)
         self._l_bounds = (params.rope_length_min, params.rope_length_max)
-        self._rho, self._m_car = params.rho, params.m_car
         self.u = u  # inputs given at the start of the next step
         self.reached = u.copy()  # input values at the current time, as the component used them
         self.row = self.solver.initial_record.copy()
