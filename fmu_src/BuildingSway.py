@@ -2,7 +2,9 @@
 
 A thin adapter over :class:`elevator_sway.fmu.components.BuildingComponent`: either the paper's sine
 (excitation = 1), or the building's fundamental mode (excitation = 2) as a damped oscillator driven by a
-ground acceleration ``ground.a`` (an accelerogram) and a modal wind force ``wind.F``.
+ground acceleration ``ground.a`` (an accelerogram) and a modal wind force ``wind.F``. All parameters but the
+excitation are tunable: a change between communication points continues the sway (a new period keeps the sine's
+phase; see :meth:`BuildingComponent.continued`).
 """
 import elevator_sway_fmu_boot
 
@@ -14,6 +16,7 @@ from elevator_sway.fmu.components import CUBIC_PARTICIPATION, BuildingComponent 
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 
 EXCITATIONS = {1: "sine", 2: "modal"}
+TUNABLE = ("T1", "A_roof", "t_start", "zeta", "participation", "modal_mass")  # in BuildingComponent's order
 
 
 class BuildingSway(SafeSlave):
@@ -29,16 +32,19 @@ class BuildingSway(SafeSlave):
         super().__init__(**kwargs)
         self.declare("excitation", "parameter", 1, "1", "1 = the paper's sine, 2 = fundamental-mode model driven by "
                      "ground.a and wind.F", 1, 2, kind=int)
-        self.declare("T1", "parameter", 4.0, "s", "fundamental period of the building", 0.2, 30.0)
-        self.declare("A_roof", "parameter", 0.1, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0)
-        self.declare("t_start", "parameter", 0.0, "s", "the sine starts at this time (zero before)", 0.0, 1e9)
+        self.declare("T1", "parameter", 4.0, "s", "fundamental period of the building (tunable: a change keeps the "
+                     "sine's phase)", 0.2, 30.0, tunable=True)
+        self.declare("A_roof", "parameter", 0.1, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0,
+                     tunable=True)
+        self.declare("t_start", "parameter", 0.0, "s", "the sine starts at this time (zero before)", 0.0, 1e9,
+                     tunable=True)
         self.declare("zeta", "parameter", 0.02, "1", "damping ratio of the fundamental mode (excitation = 2)",
-                     0.0, 0.99)
+                     0.0, 0.99, tunable=True)
         self.declare("participation", "parameter", CUBIC_PARTICIPATION, "1",
                      "modal participation factor of the ground motion at the roof (1.591: cubic cantilever shape, "
-                     "uniform mass)", 0.0, 10.0)
+                     "uniform mass)", 0.0, 10.0, tunable=True)
         self.declare("modal_mass", "parameter", 2.0e7, "kg", "generalised mass of the fundamental mode for the wind "
-                     "force (roof-normalised shape)", 1.0, 1e12)
+                     "force (roof-normalised shape)", 1.0, 1e12, tunable=True)
         self.declare("ground.a", "input", 0.0, "m/s2", "ground acceleration (excitation = 2; held over a step)")
         self.declare("wind.F", "input", 0.0, "N", "modal wind force on the fundamental mode (excitation = 2)")
         self.declare("y_roof", "output", 0.0, "m", "roof displacement relative to the ground")
@@ -48,13 +54,21 @@ class BuildingSway(SafeSlave):
 
     def initialise(self) -> None:
         v = self.values
-        self.component = BuildingComponent(EXCITATIONS[v["excitation"]], v["T1"], v["A_roof"], v["t_start"],
-                                           v["zeta"], v["participation"], v["modal_mass"], t0=self.time)
-        self.component.inputs[:] = v["ground.a"], v["wind.F"]
+        component = BuildingComponent(EXCITATIONS[v["excitation"]], *(v[n] for n in TUNABLE), t0=self.time)
+        component.inputs[:] = v["ground.a"], v["wind.F"]
+        self._adopt(component)
+
+    def retune(self) -> None:
+        """Tunable parameters changed: continue from the current state (BuildingComponent.continued)."""
+        self._adopt(self.component.continued(*(self.values[n] for n in TUNABLE)))
+
+    def _adopt(self, component: BuildingComponent) -> None:
+        self.component = component
+        # the variables live in the component's arrays (its compiled step and the shim's fast path use them)
         for i, name in enumerate(("ground.a", "wind.F")):
-            self.bind(name, self.component.inputs, i)
+            self.bind(name, component.inputs, i)
         for i, name in enumerate(("y_roof", "v_roof", "a_roof")):
-            self.bind(name, self.component.out, i)
+            self.bind(name, component.out, i)
 
     def preview(self):
         self.initialise()

@@ -219,11 +219,11 @@ def test_a_fixed_parameter_set_after_a_restore_in_initialisation_mode_rebuilds_w
             b.do_step(k * 0.01, 0.01)
         state = b.fmu.getFMUstate()
         _restore_in_initialisation_mode(b, state)
-        b.set({"T1": 5.0})  # fixed parameters may be set in initialisation mode
+        b.set({"excitation": 1})  # fixed parameters may be set in initialisation mode
         b.fmu.exitInitializationMode()
         assert any(s == "warning" and "restored state is dropped" in m for s, _, m in b.messages)
-        b.do_step(0.0, 0.01)  # initialised afresh: from rest at t = 0 with T1 = 5 s
-        assert b.fmu.getReal([b.variables["T1"].valueReference])[0] == 5.0
+        b.do_step(0.0, 0.01)  # initialised afresh at t = 0, now the sine
+        assert b.reader(("y_roof",))()[0] == pytest.approx(0.1 * np.sin(2 * np.pi * 0.01 / 4.0), rel=1e-12)
         b.fmu.freeFMUstate(state)
 
 

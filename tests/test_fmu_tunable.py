@@ -134,3 +134,76 @@ def test_more_rail_modes_under_sway_keep_the_shoe_forces():
         same.step(k * 0.01, 0.01, u(k * 0.01))
         for s in ("UL", "UR", "LL", "LR"):
             assert more.outputs[f"shoe.F_{s}"] == pytest.approx(same.outputs[f"shoe.F_{s}"], abs=2.0), (k, s)
+
+
+# ---- BuildingSway ----------------------------------------------------------------------------------------------
+def _building(fmu_dir, parameters: dict, change: dict, at: int, steps: int, ground_a: float = 0.0,
+              blob_at: int | None = None):
+    """Roof (y, v, a) after each of ``steps`` 10 ms steps; ``change`` set after ``at`` steps; ``ground.a`` acts
+    before the change and is zero after it. With ``blob_at``, also the serialised state after that step."""
+    rows, blob = [], None
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        b.initialise(0.0, parameters)
+        read = b.reader(("y_roof", "v_roof", "a_roof"))
+        b.set({"ground.a": ground_a})
+        for k in range(steps):
+            if k == at:
+                b.set({"ground.a": 0.0, **change})
+            b.do_step(k * 0.01, 0.01)
+            rows.append(read())
+            if k + 1 == blob_at:
+                blob = b.fmu.serializeFMUstate(b.fmu.getFMUstate())
+    return np.array(rows), blob
+
+
+def test_a_new_building_period_keeps_the_sines_phase(fmu_dir):
+    rows, _ = _building(fmu_dir, {"T1": 4.0, "A_roof": 0.1}, {"T1": 2.5, "A_roof": 0.2}, at=700, steps=1500)
+    t = 0.01 * np.arange(1, 1501)
+    phase_at_change = 2 * np.pi * 7.0 / 4.0  # the phase reached at t = 7 s with T1 = 4 s
+    want = np.where(t <= 7.0 + 1e-9, 0.1 * np.sin(2 * np.pi * t / 4.0),
+                    0.2 * np.sin(phase_at_change + 2 * np.pi * (t - 7.0) / 2.5))
+    assert np.allclose(rows[:, 0], want, rtol=0, atol=1e-12)
+    w = np.where(t <= 7.0 + 1e-9, 2 * np.pi / 4.0, 2 * np.pi / 2.5)
+    assert np.allclose(rows[:, 2], -w * w * rows[:, 0], rtol=0, atol=1e-12)
+
+
+def test_a_new_building_mode_continues_the_roof_motion(fmu_dir):
+    # the roof rings down from where the ground motion left it, with the new period and damping: the free
+    # response of the new oscillator from the state at the change (closed form)
+    rows, _ = _building(fmu_dir, {"excitation": 2, "T1": 4.0, "zeta": 0.02}, {"T1": 3.0, "zeta": 0.05}, at=300,
+                        steps=1200, ground_a=0.5)
+    q0, v0 = rows[299, 0], rows[299, 1]
+    assert abs(q0) > 0.01
+    w, z = 2 * np.pi / 3.0, 0.05
+    wd, s = w * np.sqrt(1 - z * z), 0.01 * np.arange(1, 901)
+    want = np.exp(-z * w * s) * (q0 * np.cos(wd * s) + (v0 + z * w * q0) / wd * np.sin(wd * s))
+    assert np.allclose(rows[300:, 0], want, rtol=0, atol=1e-9 * abs(q0))
+
+
+def test_a_building_state_saved_after_a_period_change_restores_the_phase(fmu_dir):
+    change = {"T1": 3.3}
+    rows, blob = _building(fmu_dir, {}, change, at=400, steps=900, blob_at=600)
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "c") as c:
+        c.initialise(0.0)  # the default T1 = 4 s: the restored state brings T1 = 3.3 s and the phase with it
+        c.fmu.setFMUstate(c.fmu.deSerializeFMUstate(blob))
+        read = c.reader(("y_roof", "v_roof", "a_roof"))
+        got = []
+        for k in range(600, 900):
+            c.do_step(k * 0.01, 0.01)
+            got.append(read())
+    assert np.array_equal(np.array(got), rows[600:])
+
+
+def test_the_building_excitation_and_the_drive_stay_fixed(fmu_dir):
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        b.initialise(0.0)
+        b.do_step(0.0, 0.01)
+        vr = (ctypes.c_uint * 1)(b.variables["excitation"].valueReference)
+        assert b._raw("fmi2SetInteger")(b.fmu.component, vr, 1, (ctypes.c_int * 1)(2)) == FMI_ERROR
+        assert "excitation is a fixed parameter" in b.last_error()
+    with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+        d.initialise(0.0)
+        d.do_step(0.0, 0.01)
+        vr = (ctypes.c_uint * 1)(d.variables["v_max"].valueReference)
+        assert d._raw("fmi2SetReal")(d.fmu.component, vr, 1, (ctypes.c_double * 1)(3.0)) == FMI_ERROR
+        assert "v_max is a fixed parameter" in d.last_error()

@@ -363,8 +363,9 @@ class BuildingComponent:
         self.participation, self.modal_mass = float(participation), float(modal_mass)
         self.omega = 2 * math.pi / T1
         # the arrays of the compiled step (kernels.B_*): configuration, state (t, q, q', forcing), inputs, outputs
+        # (the last entry is the time at which the sine's phase is zero: t_start, moved by a change of T1)
         self.cfg = np.array([1.0 if excitation == "modal" else 0.0, self.A_roof, self.omega, self.t_start,
-                             self.zeta, self.participation, self.modal_mass])
+                             self.zeta, self.participation, self.modal_mass, self.t_start])
         self.state = np.array([float(t0), 0.0, 0.0, 0.0])
         self.inputs = np.zeros(2)  # ground.a [m/s2], wind.F [N]
         self.out = np.zeros(3)  # y_roof [m], v_roof [m/s], a_roof [m/s2]
@@ -432,12 +433,31 @@ class BuildingComponent:
             raise ValueError(f"the building step from t = {t!r} s over h = {h!r} s was refused")
         return self.outputs
 
+    def continued(self, T1: float, A_roof: float, t_start: float, zeta: float, participation: float,
+                  modal_mass: float) -> BuildingComponent:
+        """A component with new parameters that continues from this one's current time and state (FMI tunable
+        parameters; the excitation stays). Raises ParameterError for a value outside its range.
+
+        Sine: a new period keeps the phase the sine has reached (the frequency changes, the roof does not jump),
+        a new amplitude acts at once, and a new ``t_start`` restarts the sine there (zero before it). Modal: the
+        roof's displacement and velocity carry over; the new period, damping, participation and modal mass act
+        from the next step on.
+        """
+        new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.t)
+        new.state[:], new.inputs[:] = self.state, self.inputs
+        if t_start == self.t_start:
+            t, t_ref = self.t, self.cfg[7]
+            new.cfg[7] = t - (t - t_ref) * self.omega / new.omega if t > t_ref else t_ref
+        kernels.building_outputs(new.cfg, new.state, new.out)
+        return new
+
     def get_state(self) -> dict[str, np.ndarray]:
-        return {"state": self.state.copy(), "inputs": self.inputs.copy()}
+        return {"state": self.state.copy(), "inputs": self.inputs.copy(), "t_ref": self.cfg[7:8].copy()}
 
     def set_state(self, state) -> None:
         self.state[:] = np.asarray(state["state"], dtype=float)
         self.inputs[:] = np.asarray(state["inputs"], dtype=float)
+        self.cfg[7] = float(np.asarray(state["t_ref"], dtype=float)[0]) if "t_ref" in state else self.t_start
         kernels.building_outputs(self.cfg, self.state, self.out)
 
 

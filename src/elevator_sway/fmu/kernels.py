@@ -50,9 +50,9 @@ W_SIZE = 13
 _Y, _VY, _L, _V, _A, _F = 0, 1, 2, 3, 4, 5
 
 # ---- building ----------------------------------------------------------------------------------------------
-B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(5)  # cfg: modal, A_roof, omega, t_start, zeta, participation, mass
-B_ENTRIES = 5                                   # state: t, q, q', forcing; in: ground.a, wind.F; out: y, v, a
-# prop: h, Phi (2x2 row-major), Gamma (2)
+B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(5)  # cfg: modal, A_roof, omega, t_start, zeta, participation, mass,
+B_ENTRIES = 5                                   # t_ref (sine phase origin); state: t, q, q', forcing;
+# in: ground.a, wind.F; out: y, v, a; prop: h, Phi (2x2 row-major), Gamma (2)
 
 # ---- drive -------------------------------------------------------------------------------------------------
 D_CFG, D_PROFILE, D_STATE, D_OUT = range(4)     # cfg: parked, l_parked; state: t; out: l, v, a, jerk
@@ -181,10 +181,10 @@ def building_outputs(cfg, state, out):
     """Roof y [m], v [m/s], a [m/s2] into ``out`` from the building's state (sine of t, or the oscillator)."""
     w = cfg[2]
     if cfg[0] == 0.0:
-        tau = state[0] - cfg[3]
-        if tau < 0:
+        if state[0] < cfg[3]:
             out[0], out[1], out[2] = 0.0, 0.0, 0.0
             return
+        tau = state[0] - cfg[7]
         y = cfg[1] * math.sin(w * tau)
         out[0], out[1], out[2] = y, cfg[1] * w * math.cos(w * tau), -w * w * y
         return
