@@ -6,9 +6,8 @@ building.v_roof), the car's motion (drive.l, drive.v, drive.a) and an active gui
 (actuator.F, actuator.M). Left at their start values, the inputs park the car at the bottom landing.
 
 Parameters are tunable between communication points (a change acts from the next step on and the run continues
-from its state: a new N re-samples the rope, a new mode count projects the rails), except those that define the
-rails' FE model and the hoistway (H, l_span, rail_elements_per_span, E_rail, I_rail, rho_rail, k_b,
-storey_height, n_landings), which are fixed. On Linux the C shim runs doStep and the exchange of inputs and
+from its state: a new N re-samples the rope, a new rail or mode count projects the rails' motion onto the new
+modes), except the building height H, which is fixed. On Linux the C shim runs doStep and the exchange of inputs and
 outputs on the compiled fast path, without Python; fmu.python_steps counts the steps that went through Python.
 """
 import elevator_sway_fmu_boot
@@ -19,7 +18,7 @@ import dataclasses  # noqa: E402
 
 from pythonfmu import DefaultExperiment  # noqa: E402
 
-from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, RAIL_STRUCTURE, ElevatorComponent  # noqa: E402
+from elevator_sway.fmu.components import ELEVATOR_OUTPUTS, FIXED_PARAMETERS, ElevatorComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 from elevator_sway.solver import COLUMNS, K_DT, UNITS  # noqa: E402
@@ -75,8 +74,8 @@ class ElevatorRopeCarRail(SafeSlave):
         for f in dataclasses.fields(Parameters):
             m = f.metadata
             kind = bool if f.type in (bool, "bool") else int if f.type in (int, "int") else float
-            structural = f.name in RAIL_STRUCTURE
-            text = m["description"] + (" (structural: fixed during a run)" if structural else "")
+            structural = f.name in FIXED_PARAMETERS
+            text = m["description"] + (" (fixed during a run)" if structural else "")
             if f.name in ("T1", "A_roof"):
                 text += " (not used by this FMU: the sway is the input building.y_roof)"
             self.declare(f.name, "parameter", f.default, m["unit"], text, m["min"], m["max"], kind=kind,

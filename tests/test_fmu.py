@@ -10,7 +10,6 @@ import pytest
 
 import elevator_sway as es
 from elevator_sway import measures
-from elevator_sway.fmu.components import RAIL_STRUCTURE
 from elevator_sway.fmu.master import CosimError, FMUInstance, cosimulate
 from elevator_sway.parameters import parameter_table
 from helpers import drive_swayed, test_sway
@@ -59,9 +58,9 @@ def test_every_parameter_is_exposed_with_its_default_unit_and_range(fmu_dir):
     have = {v.name: v for v in md.modelVariables}
     for row in parameter_table():
         v = have[row["name"]]
-        # tunable, but for the rails' FE model and the hoistway, whose modes are the state's coordinates
+        # every parameter is tunable but the building's height (the rails' length, the sheave drive.l starts at)
         assert v.causality == "parameter"
-        assert v.variability == ("fixed" if row["name"] in RAIL_STRUCTURE else "tunable"), row["name"]
+        assert v.variability == ("fixed" if row["name"] == "H" else "tunable"), row["name"]
         if v.type == "Real":
             assert v.unit == row["unit"]
             assert float(v.start) == pytest.approx(row["default"])
@@ -188,8 +187,8 @@ def test_unstable_dt_is_refused_at_initialisation(fmu_dir):
 
 def test_setting_a_fixed_parameter_after_initialisation_is_refused(fmu_dir):
     with _elevator(fmu_dir) as e:
-        assert _raw_set(e, "l_span", 3.0) == FMI_ERROR
-        assert "l_span is a fixed parameter" in e.last_error()
+        assert _raw_set(e, "H", 180.0) == FMI_ERROR
+        assert "H is a fixed parameter" in e.last_error()
 
 
 def test_input_derivatives_are_not_supported(fmu_dir):

@@ -8,7 +8,7 @@ import pytest
 
 from elevator_sway.fmu.components import ElevatorComponent
 from elevator_sway.fmu.master import FMUInstance
-from elevator_sway.parameters import Parameters
+from elevator_sway.parameters import ParameterError, Parameters
 from helpers import drive_swayed, test_sway
 
 pytest.importorskip("fmpy")
@@ -207,3 +207,56 @@ def test_the_building_excitation_and_the_drive_stay_fixed(fmu_dir):
         vr = (ctypes.c_uint * 1)(d.variables["v_max"].valueReference)
         assert d._raw("fmi2SetReal")(d.fmu.component, vr, 1, (ctypes.c_double * 1)(3.0)) == FMI_ERROR
         assert "v_max is a fixed parameter" in d.last_error()
+
+
+def _swayed_at(landing: int):
+    p = Parameters()
+    l = p.rope_length_at_landing(landing)
+    u = lambda t: [0.1 * np.sin(1.5 * t), 0.15 * np.cos(1.5 * t), l, 0.0, 0.0, 0.0, 0.0]  # noqa: E731
+    comp = ElevatorComponent(p, u(0.0))
+    for k in range(100):
+        comp.step(k * 0.01, 0.01, u(k * 0.01))
+    return p, comp, u
+
+
+@pytest.mark.parametrize("change, tolerance", [
+    ({"rail_elements_per_span": 6}, 0.2),  # the same rail, meshed finer: only the discretisation changes
+    ({"E_rail": 4.2e11}, 8.0), ({"k_b": 6e6}, 8.0), ({"rho_rail": 20.0}, 8.0), ({"l_span": 2.0}, 8.0)])
+def test_a_new_rail_mid_run_starts_where_the_rails_are(change, tolerance):
+    # the rails' motion is kept through the change (interpolated onto a new mesh, projected onto the new modes):
+    # the shoe forces (80-220 N here, top of the shaft) go on from where they were and then drift as the new rail
+    # responds; a rail restarted at rest would drop them by its whole static deflection under the shoes
+    p, comp, u = _swayed_at(50)
+    new, same, rest = comp.continued(p.replace(**change)), comp.continued(p), comp.continued(p.replace(**change))
+    rest.solver.X[rest.solver.layout.rail_left] = rest.solver.X[rest.solver.layout.rail_right] = 0.0
+    worst, rest_worst = 0.0, 0.0
+    for k in range(100, 103):
+        for c in (new, same, rest):
+            c.step(k * 0.01, 0.01, u(k * 0.01))
+        for s in ("UL", "UR", "LL", "LR"):
+            worst = max(worst, abs(new.outputs[f"shoe.F_{s}"] - same.outputs[f"shoe.F_{s}"]))
+            rest_worst = max(rest_worst, abs(rest.outputs[f"shoe.F_{s}"] - same.outputs[f"shoe.F_{s}"]))
+    assert worst < tolerance
+    assert rest_worst > 3 * worst
+
+
+def test_a_rail_change_through_the_fmu_is_the_components_continuation(fmu_dir):
+    fmu = _run(fmu_dir, {"l_span": 2.0, "k_b": 5e6})
+    p = Parameters()
+    comp = ElevatorComponent(p, [0.0, 0.0, p.rope_length_at_landing(1), 0.0, 0.0, 0.0, 0.0])
+    rows = []
+    for k in range(300):
+        if k == 100:
+            comp = comp.continued(p.replace(l_span=2.0, k_b=5e6))
+        out = comp.step(k * 0.01, 0.01, test_sway(k * 0.01) + [p.rope_length_at_landing(1), 0.0, 0.0, 0.0, 0.0])
+        rows.append([out[c] for c in OUT])
+    assert np.array_equal(fmu, np.array(rows))
+
+
+def test_a_hoistway_change_that_leaves_the_car_outside_is_refused_naming_it():
+    p, comp, _ = _swayed_at(50)
+    with pytest.raises(ParameterError, match=r"n_landings = 20 .* the car, at drive.l = 20.4 m, would be outside"):
+        comp.continued(p.replace(n_landings=20))
+    with pytest.raises(ParameterError, match="H cannot change during a run"):
+        comp.continued(p.replace(H=180.0))
+    comp.continued(p.replace(storey_height=3.05, n_landings=54))  # the car stays inside: accepted

@@ -334,3 +334,23 @@ def test_rail_bracket_forcing(default_model):
     expected = p.k_b * (mode_shape(zb, p.H)[:, None] * rm.mode_shapes(zb)).sum(axis=0)
     assert_allclose(rm.bracket_forcing, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
     assert np.abs(rm.bracket_forcing).max() > 0
+
+
+def test_rail_resampling_onto_another_mesh_is_exact_for_cubics_and_round_trips():
+    # a cubic w(z) is exactly a Hermite field on any mesh: its DOFs on one mesh resample to its exact values and
+    # slopes on a mesh with other brackets and elements
+    a, b = rail.rail_mesh(171.0, 2.5, 4), rail.rail_mesh(171.0, 2.0, 5)
+    w = lambda z: 1e-3 + 2e-5 * z - 3e-7 * z**2 + 1e-9 * z**3  # noqa: E731
+    dw = lambda z: 2e-5 - 6e-7 * z + 3e-9 * z**2  # noqa: E731
+    u = np.empty(2 * a.size)
+    u[0::2], u[1::2] = w(a), dw(a)
+    got = rail.resample_dofs(a, u, b)
+    assert_allclose(got[0::2], w(b), rtol=0, atol=1e-15)
+    assert_allclose(got[1::2], dw(b), rtol=0, atol=1e-15)
+    # any Hermite field: onto a mesh that holds every node of the first (8 elements per span) and back is exact
+    rng = np.random.default_rng(3)
+    u = rng.standard_normal(2 * a.size)
+    fine = rail.rail_mesh(171.0, 2.5, 8)
+    assert np.isin(np.round(a, 9), np.round(fine, 9)).all()
+    back = rail.resample_dofs(fine, rail.resample_dofs(a, u, fine), a)
+    assert_allclose(back, u, rtol=0, atol=1e-12)

@@ -33,7 +33,8 @@ from numba import njit
 from .building import mode_shape
 
 __all__ = ["RailModel", "rail_model", "bracket_heights", "rail_mesh", "beam_matrices", "mode_shape_at",
-           "hermite_weights", "hermite_weights_lookup", "element_lookup", "modal_values", "static_deflection_fe"]
+           "hermite_weights", "hermite_weights_lookup", "element_lookup", "modal_values", "static_deflection_fe",
+           "resample_dofs"]
 
 
 def bracket_heights(H: float, l_span: float) -> np.ndarray:
@@ -209,6 +210,22 @@ def mode_shape_at(node_z: np.ndarray, phi: np.ndarray, z) -> np.ndarray:
     for i, zz in enumerate(z):
         e, n1, n2, n3, n4 = hermite_weights(node_z, zz)
         modal_values(phi, e, n1, n2, n3, n4, out[i])
+    return out
+
+
+def resample_dofs(node_z: np.ndarray, u: np.ndarray, new_z: np.ndarray) -> np.ndarray:
+    """The rail deflection ``u`` (DOFs w, dw/dz on the mesh ``node_z``) at the nodes ``new_z`` of another mesh:
+    the DOF vector (w [m], dw/dz [-] at each new node) of its Hermite interpolation. Exact where the new nodes
+    are nodes of the old mesh; heights outside the old mesh take its end elements' cubics."""
+    out = np.empty(2 * new_z.size)
+    for i, z in enumerate(new_z):
+        e, *_ = hermite_weights(node_z, float(z))
+        L = node_z[e + 1] - node_z[e]
+        x = (float(z) - node_z[e]) / L
+        x2, x3 = x * x, x * x * x
+        we = u[2 * e:2 * e + 4]
+        out[2 * i] = we @ np.array([1 - 3 * x2 + 2 * x3, L * (x - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)])
+        out[2 * i + 1] = we @ np.array([(6 * x2 - 6 * x) / L, 1 - 4 * x + 3 * x2, (6 * x - 6 * x2) / L, 3 * x2 - 2 * x])
     return out
 
 

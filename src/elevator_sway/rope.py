@@ -153,5 +153,5 @@ def rope_length_bounds_check(l, params) -> None:
     lo, hi = params.rope_length_min, params.rope_length_max
     bad = np.flatnonzero(~np.isfinite(arr) | (arr < lo - 1e-9) | (arr > hi + 1e-9))
     if bad.size:
-        raise ValueError(f"drive.l = {arr[bad[0]]!r} m is outside the hoistway: the rope length must lie in "
+        raise ValueError(f"drive.l = {float(arr[bad[0]])!r} m is outside the hoistway: the rope length must lie in "
                          f"[{lo:g}, {hi:g}] m (top landing to bottom landing)")

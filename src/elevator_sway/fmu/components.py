@@ -39,8 +39,8 @@ from . import kernels
 from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
 from .kernels import dt_key
 
-__all__ = ["check_step", "RAIL_STRUCTURE", "ElevatorComponent", "BuildingComponent", "DriveComponent", "ELEVATOR_OUTPUTS",
-           "CUBIC_PARTICIPATION"]
+__all__ = ["check_step", "FIXED_PARAMETERS", "RAIL_PARAMETERS", "ElevatorComponent", "BuildingComponent",
+           "DriveComponent", "ELEVATOR_OUTPUTS", "CUBIC_PARTICIPATION"]
 
 # inputs in the order of system.INPUTS
 _L, _V, _A = 2, 3, 4
@@ -212,28 +212,36 @@ class ElevatorComponent:
     def continued(self, params: Parameters) -> ElevatorComponent:
         """A component with the parameters ``params`` that continues from this one's current state.
 
-        For a parameter change between communication points (FMI tunable parameters). The rails' FE model
-        (their span, elements, stiffness, mass, brackets) and the building height must stay the same. With the
-        same rope segments and rail modes the state carries over unchanged and the new parameters act from the
-        next step on, as an input jump would. A new N (``n_rope_segments``) re-samples the rope's displacement
-        and velocity on the new grid (linear between the nodes; the ends are the sheave and the hitch); a new
-        ``n_rail_modes`` projects the rails' displacement and velocity onto the new modes (q = Phi_new^T M u, u
-        the rails' DOF motion: the kept modes plus the dropped modes' static response to the sway and the shoe
-        forces). The accelerations are then those of the new model at that state. Raises ParameterError for a
-        change of the rails' model or a dt the new model cannot take.
+        For a parameter change between communication points (FMI tunable parameters); only the building height
+        ``H`` must stay (:data:`FIXED_PARAMETERS`). With the same rope segments and rails the state carries over
+        unchanged and the new parameters act from the next step on, as an input jump would. A new N
+        (``n_rope_segments``) re-samples the rope's displacement and velocity on the new grid (linear between
+        the nodes; the ends are the sheave and the hitch). A new rail (``n_rail_modes``, ``E_rail``, ``I_rail``,
+        ``rho_rail``, ``k_b``, ``l_span``, ``rail_elements_per_span``) keeps the rails' displacement and
+        velocity: their DOF motion u (the kept modes plus the dropped modes' static response to the sway and the
+        shoe forces), Hermite-interpolated onto the new mesh if it differs, is projected onto the new
+        mass-normalised modes, q = Phi_new^T M_new u. The accelerations are then those of the new model at that
+        state. Raises ParameterError for a change of ``H``, a dt the new model cannot take, or a car outside
+        the new hoistway.
         """
         old, p0 = self.solver, self.params
-        for name in RAIL_STRUCTURE:
+        for name in FIXED_PARAMETERS:
             if getattr(params, name) != getattr(p0, name):
-                raise ParameterError(f"{name} cannot change during a run: it defines the rails' FE model or the "
-                                     "hoistway, whose modes are the state's coordinates (set it before "
-                                     "initialisation, or use fmi2Reset)")
+                raise ParameterError(f"{name} cannot change during a run: it is the building's height, which fixes "
+                                     "the rails' length and the sheave from which drive.l is measured (set it "
+                                     "before initialisation, or use fmi2Reset)")
+        l, lo, hi = float(self.reached[_L]), params.rope_length_min, params.rope_length_max
+        if not lo - 1e-9 <= l <= hi + 1e-9:
+            raise ParameterError(f"with n_landings = {params.n_landings} and storey_height = {params.storey_height:g} m "
+                                 f"the hoistway's rope lengths are [{lo:g}, {hi:g}] m: the car, at drive.l = {l:.6g} "
+                                 "m, would be outside it")
         new = ElevatorComponent(params, self.reached, t0=self.time)
         s = new.solver
         s.carry[:] = old.carry
         new.u[:], new.row[:] = self.u, self.row
         new.work[kernels.W_MIN_DT] = self.work[kernels.W_MIN_DT]
-        if params.n_rope_segments == p0.n_rope_segments and params.n_rail_modes == p0.n_rail_modes:
+        same_rail = all(getattr(params, n) == getattr(p0, n) for n in RAIL_PARAMETERS)
+        if params.n_rope_segments == p0.n_rope_segments and same_rail:
             for name in ("X", "V", "A", "A_prev", "shoes"):
                 getattr(s, name)[...] = getattr(old, name)
             return new
@@ -282,10 +290,10 @@ def check_step(t: float, h: float, now: float) -> None:
                      "(steps must follow each other without gaps)")
 
 
-RAIL_STRUCTURE = ("H", "l_span", "rail_elements_per_span", "E_rail", "I_rail", "rho_rail", "k_b", "storey_height",
-                  "n_landings")
-"""Parameters that define the rails' FE model and the hoistway: they cannot change during a run
-(:meth:`ElevatorComponent.continued`)."""
+FIXED_PARAMETERS = ("H",)
+"""Parameters that cannot change during a run (:meth:`ElevatorComponent.continued`): the building's height."""
+RAIL_PARAMETERS = ("l_span", "rail_elements_per_span", "E_rail", "I_rail", "rho_rail", "k_b", "n_rail_modes")
+"""Parameters that define the rails' modal model: a change projects the rails' motion onto the new modes."""
 
 
 def _mapped_state(vec: np.ndarray, old: ElevatorComponent, new: ElevatorComponent, velocity: bool) -> np.ndarray:
@@ -300,11 +308,14 @@ def _mapped_state(vec: np.ndarray, old: ElevatorComponent, new: ElevatorComponen
     hitch = vec[lo.car_y] + mo.h_T * vec[lo.car_theta]
     nodes = np.concatenate([[sheave], vec[lo.rope], [hitch]])
     out[ln.rope] = np.interp(np.arange(1, mn.n_seg) / mn.n_seg, np.arange(mo.n_seg + 1) / mo.n_seg, nodes)
-    # the rails: the same FE model, so project their DOF motion onto the new mass-normalised modes; all modes are
-    # M-orthogonal, so the new model's own residual part (of the modes it drops) is not counted twice
-    mass = rail.rail_model(new.params).mass
+    # the rails: their DOF motion (on the new mesh if it differs) projected onto the new mass-normalised modes;
+    # all modes are M-orthogonal, so the new model's own residual part (of the modes it drops) is not counted twice
+    r_old, r_new = rail.rail_model(old.params), rail.rail_model(new.params)
+    same_mesh = r_old.node_z.shape == r_new.node_z.shape and np.array_equal(r_old.node_z, r_new.node_z)
     for block, u in zip((ln.rail_left, ln.rail_right), _rail_motion(vec, old, velocity)):
-        out[block] = mn.phi.T @ (mass @ u)
+        if not same_mesh:
+            u = rail.resample_dofs(r_old.node_z, u, r_new.node_z)
+        out[block] = mn.phi.T @ (r_new.mass @ u)
     return out
 
 
