@@ -5,7 +5,9 @@ folder, so importing the shipped library from there would recompile every kernel
 load. :func:`prepare` copies the shipped package once to a per-user folder named by a hash of its content
 (``$XDG_CACHE_HOME/elevator-sway-fmu/<hash>/``, default ``~/.cache``; ``ELEVATOR_SWAY_FMU_CACHE`` overrides)
 and imports it from there, so the kernels compile once per user and library version. When the host has
-already imported ``elevator_sway`` (an fmpy master in the same process), that copy is used.
+already imported ``elevator_sway`` (an fmpy master in the same process), that copy is used if it is the same
+library; if it is another version, loading fails with an ImportError that says so (one process cannot hold two
+versions of one package).
 """
 from __future__ import annotations
 
@@ -27,6 +29,18 @@ def _content_hash(package: Path) -> str:
     return digest.hexdigest()[:16]
 
 
+def _check_same_library(host, shipped: Path) -> None:
+    """Raise ImportError unless the host's imported ``elevator_sway`` has the shipped copy's content."""
+    host_dir = Path(host.__file__).resolve().parent if getattr(host, "__file__", None) else None
+    if host_dir is None or host_dir == shipped:
+        return
+    want, have = _content_hash(shipped), _content_hash(host_dir)
+    if want != have:
+        raise ImportError(f"this FMU ships elevator_sway {want}, but the host process has already imported another "
+                          f"version ({have}, from {host_dir}): rebuild the FMU from that library (python "
+                          "build_fmu.py), or load it in a process that has not imported elevator_sway")
+
+
 def _cache_base() -> Path:
     if os.environ.get("ELEVATOR_SWAY_FMU_CACHE"):
         return Path(os.environ["ELEVATOR_SWAY_FMU_CACHE"])
@@ -36,7 +50,10 @@ def _cache_base() -> Path:
 def prepare() -> None:
     """Put a stable copy of the shipped ``elevator_sway`` first on sys.path (no-op outside an FMU)."""
     shipped = Path(__file__).resolve().parent / "elevator_sway"
-    if "elevator_sway" in sys.modules or not (shipped / "__init__.py").exists():
+    if not (shipped / "__init__.py").exists():
+        return
+    if "elevator_sway" in sys.modules:
+        _check_same_library(sys.modules["elevator_sway"], shipped)
         return
     try:
         base = _cache_base()

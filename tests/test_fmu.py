@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import ctypes
 import math
+import subprocess
+import sys
 import zipfile
 
 import numpy as np
@@ -257,3 +259,25 @@ def test_two_instances_in_one_process_are_independent(fmu_dir):
                 out.append(r())
         assert np.array_equal(out_a, out_c)  # same inputs, same outputs, bit for bit
         assert not np.allclose(out_a, out_b)  # a heavier car: a different result
+
+
+def test_an_fmu_of_another_library_version_says_so_in_a_process_that_has_imported_this_one(fmu_dir, tmp_path):
+    # one process cannot hold two versions of elevator_sway: an FMU built from another version must not run on
+    # this one's code (or fail with an unrelated ImportError), but name the mismatch and the cure (a fresh
+    # process: pythonfmu imports an FMU's module once per process and name)
+    other = tmp_path / "ElevatorDrive.fmu"
+    with zipfile.ZipFile(fmu_dir / "ElevatorDrive.fmu") as src, zipfile.ZipFile(other, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename.endswith("elevator_sway/profile.py"):
+                data += b"\n# another version\n"
+            dst.writestr(item, data)
+    script = ("import sys\nfrom elevator_sway.fmu.master import CosimError, FMUInstance\n"
+              "try:\n    FMUInstance(sys.argv[1], 'd').free()\nexcept CosimError as e:\n    print(e)\n")
+    for fmu, want in ((other, "another version"), (fmu_dir / "ElevatorDrive.fmu", "")):
+        out = subprocess.run([sys.executable, "-c", script, str(fmu)], capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr
+        if want:
+            assert want in out.stdout and "rebuild the FMU" in out.stdout, out.stdout
+        else:
+            assert out.stdout.strip() == "", out.stdout  # the same library loads
