@@ -6,6 +6,7 @@ import math
 import subprocess
 import sys
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -281,3 +282,17 @@ def test_an_fmu_of_another_library_version_says_so_in_a_process_that_has_importe
             assert want in out.stdout and "rebuild the FMU" in out.stdout, out.stdout
         else:
             assert out.stdout.strip() == "", out.stdout  # the same library loads
+
+
+def test_the_fmus_need_nothing_but_their_requirements(fmu_dir):
+    # the host's Python needs only what resources/requirements.txt lists (the issue: numpy, and numba): run all
+    # three in a process where any other package fails to import, scipy and threadpoolctl included
+    with zipfile.ZipFile(fmu_dir / "ElevatorRopeCarRail.fmu") as z:
+        lines = z.read("resources/requirements.txt").decode().split()
+    packages = [line.split(">")[0].split("=")[0].split("<")[0] for line in lines]
+    assert packages == ["numpy", "numba"]
+    script = Path(__file__).with_name("minimal_host.py")
+    out = subprocess.run([sys.executable, str(script), str(fmu_dir), *packages], capture_output=True, text=True,
+                         timeout=600)
+    assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
+    assert "ran; refused:" in out.stdout and "scipy loaded: False" in out.stdout, out.stdout[-2000:]

@@ -260,3 +260,21 @@ def test_a_hoistway_change_that_leaves_the_car_outside_is_refused_naming_it():
     with pytest.raises(ParameterError, match="H cannot change during a run"):
         comp.continued(p.replace(H=180.0))
     comp.continued(p.replace(storey_height=3.05, n_landings=54))  # the car stays inside: accepted
+
+
+@pytest.mark.parametrize("T1, zeta", [(4.0, 0.02), (0.2, 0.99), (30.0, 0.0), (4.0, 0.5)])
+def test_the_building_propagator_is_the_matrix_exponential(T1, zeta):
+    # the closed form (no scipy in the FMU) against scipy's expm of the augmented oscillator matrix
+    from scipy.linalg import expm
+
+    from elevator_sway.fmu.components import BuildingComponent
+
+    w = 2 * np.pi / T1
+    for h in (1e-5, 1e-3, 0.01, 0.5):
+        b = BuildingComponent("modal", T1, 0.1, 0.0, zeta)
+        b._set_propagator(h)
+        aug = np.zeros((3, 3))
+        aug[0, 1], aug[1, 0], aug[1, 1], aug[1, 2] = 1.0, -w * w, -2 * zeta * w, 1.0
+        E = expm(aug * h)
+        want = [h, E[0, 0], E[0, 1], E[1, 0], E[1, 1], E[0, 2], E[1, 2]]
+        assert np.allclose(b.prop, want, rtol=1e-10, atol=1e-15), h

@@ -18,6 +18,7 @@ Degree-of-freedom order: node i (ascending z) has w at 2 i and dw/dz at 2 i + 1.
 """
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import math
@@ -27,14 +28,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import scipy.linalg
 from numba import njit
 
 from .building import mode_shape
 
 __all__ = ["RailModel", "rail_model", "bracket_heights", "rail_mesh", "beam_matrices", "mode_shape_at",
            "hermite_weights", "hermite_weights_lookup", "element_lookup", "modal_values", "static_deflection_fe",
-           "resample_dofs"]
+           "resample_dofs", "generalized_eigh"]
 
 
 def bracket_heights(H: float, l_span: float) -> np.ndarray:
@@ -235,6 +235,27 @@ def _cache_dir() -> Path | None:
     return Path(root) if root else None
 
 
+def generalized_eigh(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """All eigenvalues w^2 (ascending) and M-orthonormal eigenvectors of K v = w^2 M v, K symmetric, M symmetric
+    positive definite, with numpy alone (the FMUs need no scipy): the Cholesky factor M = L L^T reduces it to
+    the standard problem L^-1 K L^-T y = w^2 y, v = L^-T y."""
+    L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    A = L_inv @ K @ L_inv.T
+    w2, y = np.linalg.eigh(0.5 * (A + A.T))
+    return w2, L_inv.T @ y
+
+
+def _single_blas_thread():
+    """One BLAS thread (threadpoolctl, if installed): the eigen-solution is then bit-identical in every process,
+    whatever its thread settings (Dask workers run single-threaded BLAS), so a sweep's numbers do not depend on
+    where a case ran. An FMU host without threadpoolctl gets the same solution to round-off."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return contextlib.nullcontext()
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.ndarray, np.ndarray]:
     """All eigenvalues w^2 and the lowest ``n_modes`` mass-normalised vectors of (K, M), cached on disk by ``key``.
 
@@ -252,7 +273,7 @@ def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.nda
                 return w2, vecs
         except (OSError, ValueError, KeyError):
             pass  # a damaged cache file is recomputed and replaced
-    w2, vecs = scipy.linalg.eigh(K, M)
+    w2, vecs = generalized_eigh(K, M)
     vecs = np.ascontiguousarray(vecs[:, :n_modes])
     if path is not None:
         try:
@@ -268,11 +289,7 @@ def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.nda
 
 @functools.lru_cache(maxsize=16)
 def _rail_model_cached(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes) -> RailModel:
-    # one BLAS thread: the result is then bit-identical in every process, whatever its thread settings
-    # (Dask workers run single-threaded BLAS), so a sweep's numbers do not depend on where a case ran
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _single_blas_thread():
         return _build_rail_model(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_b, n_modes)
 
 
@@ -287,7 +304,7 @@ def _build_rail_model(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_
         raise ValueError(f"n_rail_modes = {n_modes} must lie in [1, {n_dof}] for this rail mesh "
                          f"({n_dof} degrees of freedom)")
     # the key is the problem itself: a change of mesh or matrices can never reuse a stale solution
-    key = hashlib.sha256(K.tobytes() + M.tobytes() + str(n_modes).encode()).hexdigest()[:24]
+    key = hashlib.sha256(K.tobytes() + M.tobytes() + f"{n_modes} numpy-cholesky".encode()).hexdigest()[:24]
     w2, vecs = _eigen(K, M, n_modes, key)
     w2 = np.clip(w2, 0.0, None)
     vecs = vecs.copy()

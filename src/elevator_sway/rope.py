@@ -26,7 +26,6 @@ import math
 
 import numpy as np
 from numba import njit
-from scipy import optimize, special
 
 __all__ = ["rope_tension", "transformed_coefficients", "rope_accelerations", "rope_force_on_car",
            "critical_speed", "string_frequencies", "rope_length_bounds_check"]
@@ -125,6 +124,8 @@ def string_frequencies(l: float, m_car: float, rho: float, g: float, n: int = 3)
     solves J0(a0) Y0(a1) - J0(a1) Y0(a0) = 0 with a = 2 w sqrt(s/g) at s0 = m_car/rho
     (car) and s1 = s0 + l (sheave).
     """
+    from scipy import optimize, special  # (a reference only: the model itself needs no scipy)
+
     s0 = m_car / rho
     s1 = s0 + l
 

@@ -407,15 +407,19 @@ class BuildingComponent:
         return dict(zip(("y_roof", "v_roof", "a_roof"), self.out.tolist()))
 
     def _set_propagator(self, h: float) -> None:
-        """Exact step of the oscillator over h: x(t + h) = Phi x(t) + Gamma f for a force f held over h."""
-        from scipy.linalg import expm
-
+        """Exact step of the oscillator over h: x(t + h) = Phi x(t) + Gamma f for a force f held over h (the
+        closed form of the matrix exponential of x' = A x + (0, 1) f, A = [[0, 1], [-w^2, -2 zeta w]], zeta < 1;
+        Gamma = A^-1 (Phi - I) (0, 1))."""
         w, z = self.omega, self.zeta
-        aug = np.zeros((3, 3))
-        aug[0, 1] = 1.0
-        aug[1, 0], aug[1, 1], aug[1, 2] = -w * w, -2 * z * w, 1.0
-        E = expm(aug * h)
-        self.prop[:] = [h, E[0, 0], E[0, 1], E[1, 0], E[1, 1], E[0, 2], E[1, 2]]
+        wd = w * math.sqrt(1.0 - z * z)
+        k, e, c, s = z * w / wd, math.exp(-z * w * h), math.cos(wd * h), math.sin(wd * h)
+        p11, p12 = e * (c + k * s), e * s / wd
+        p21, p22 = -e * w * w / wd * s, e * (c - k * s)
+        # Gamma = (int_0^h Phi_12, int_0^h Phi_22) = ((1 - Phi_11) / w^2, Phi_12); 1 - Phi_11 in a form that keeps
+        # its digits for small w h (exp - 1 and cos - 1 taken without cancellation)
+        em1, cm1 = math.expm1(-z * w * h), -2.0 * math.sin(0.5 * wd * h) ** 2
+        one_minus_p11 = -(cm1 + k * s + em1 * (1.0 + cm1 + k * s))
+        self.prop[:] = [h, p11, p12, p21, p22, one_minus_p11 / (w * w), p12]
 
     def step(self, t: float, h: float, ground_a: float | None = None, wind_force: float | None = None):
         """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step
