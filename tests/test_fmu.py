@@ -92,6 +92,15 @@ def _rms(t, x, window=None):
     return float(np.sqrt(np.mean(x[sel] ** 2)))
 
 
+def _interval_rms(result, shoe: str, grid: np.ndarray, window) -> float:
+    """RMS [N] over ``window`` of a shoe's mean force over each interval of ``grid`` (from its cumulative impulse:
+    every impact counts, whatever the output rate; a measure that converges with dt, MODEL.md §9)."""
+    J = np.interp(grid, result.time, result[f"shoe.J_{shoe}"])
+    mid, f = 0.5 * (grid[1:] + grid[:-1]), np.diff(J) / np.diff(grid)
+    sel = (mid >= window[0]) & (mid <= window[1])
+    return float(np.sqrt(np.mean(f[sel] ** 2)))
+
+
 @pytest.mark.parametrize("name", ["stationary-bottom", "up-5"])
 def test_cosimulation_matches_the_monolithic_run(fmu_dir, name):
     mono = es.simulate(name, progress=False)
@@ -99,12 +108,23 @@ def test_cosimulation_matches_the_monolithic_run(fmu_dir, name):
     assert co.columns == mono.columns
     assert co.time[-1] == pytest.approx(mono.time[-1])
     assert np.abs(co["rope.y_mid"]).max() == pytest.approx(np.abs(mono["rope.y_mid"]).max(), rel=0.01)
-    # RMS shoe force: the whole run when parked; in the cruise window for a run (the arrival's plate rattling
-    # does not converge even in the monolithic model: its whole-run RMS moves ~8 % between dt and dt/2)
-    window = None if name.startswith("stationary") else measures.steady_window(mono)
+    # RMS shoe force, raw samples and interval means: the whole run when parked; for a run, from the start to the
+    # end of the cruise. From the deceleration on, the upper shaft's plate impacts dominate (RMS 1-2.5 kN) and
+    # do not converge: the monolithic model itself moves more than 2 % there when its step is halved (asserted
+    # below), so no co-simulation can be held to 2 % of one monolithic run there
+    end = co.time[-1] if name.startswith("stationary") else measures.steady_window(mono)[1]
+    window = (0.0, end)
     for s in ("UL", "UR", "LL", "LR"):
         a, b = _rms(co.time, co[f"shoe.F_{s}"], window), _rms(mono.time, mono[f"shoe.F_{s}"], window)
         assert a == pytest.approx(b, rel=0.02), s
+        a, b = _interval_rms(co, s, co.time, window), _interval_rms(mono, s, co.time, window)
+        assert a == pytest.approx(b, rel=0.02), s
+    if not name.startswith("stationary"):
+        finer = es.simulate(name, es.Parameters().replace(dt_cap=0.5 * es.Parameters().dt_cap), progress=False)
+        rest = (end, co.time[-1])
+        moved = [abs(_interval_rms(finer, s, co.time, rest) / _interval_rms(mono, s, co.time, rest) - 1)
+                 for s in ("UL", "UR", "LL", "LR")]
+        assert max(moved) > 0.02, moved  # the justification for the window (else widen it to the whole run)
     # the drive FMU's profile is the library's
     assert np.allclose(co["drive.l"], np.interp(co.time, mono.time, mono["drive.l"]), atol=1e-9)
 

@@ -103,7 +103,7 @@ class ElevatorComponent:
         self.table = table.packed()
         self._arrays = table  # keeps the arrays behind the addresses referenced
         # a fixed dt too large for the start is refused here
-        self._add_dt(*dt_key(u[_L], u[_L], u[_A], *self._l_bounds))
+        self._add_dt(*dt_key(u[_L], u[_L], u[_A], *self._l_bounds, u[_V] == 0.0 and u[_A] == 0.0))
 
     fast_step = kernels.ELEVATOR_FAST
     """Address of the compiled step (C signature :data:`~elevator_sway.fmu.fastpath.STEP_SIGNATURE`) on :attr:`table`."""

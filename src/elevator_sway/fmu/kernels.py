@@ -85,13 +85,18 @@ def elevator_inputs_ok(u, cfg):
 
 
 @njit(cache=True)
-def dt_key(l_from, l_to, a, l_lo, l_hi):
+def dt_key(l_from, l_to, a, l_lo, l_hi, still):
     """The cache key (lo [m], hi [m], a_min [m/s2]) of the Zhai step for a communication step from rope length
-    l_from to l_to [m] at acceleration a [m/s2]: the range widened to the L_GRID grid, inside [l_lo, l_hi],
-    and the acceleration no higher than -A_MAX_LIMIT (the profile's limit)."""
+    l_from to l_to [m] at acceleration a [m/s2]: the range widened to the L_GRID grid, inside [l_lo, l_hi]
+    (a car that stands ``still`` over the step: its own rope length, as in the library's runs), and the
+    acceleration no higher than -A_MAX_LIMIT (the profile's limit)."""
+    a_key = min(min(a, 0.0), -A_MAX_LIMIT)
+    if still:
+        l = min(max(l_from, l_lo), l_hi)
+        return l, l, a_key
     lo = max(l_lo, math.floor(min(l_from, l_to) / L_GRID) * L_GRID)
     hi = min(l_hi, math.ceil(max(l_from, l_to) / L_GRID) * L_GRID)
-    return lo, hi, min(min(a, 0.0), -A_MAX_LIMIT)
+    return lo, hi, a_key
 
 
 @njit(cache=True)
@@ -138,7 +143,8 @@ def elevator_step(tab, t, h):
     if not elevator_inputs_ok(end, cfg):  # the carried-forward inputs are monotone over the step
         return DECLINED
     # over the step the acceleration runs from the value reached to the one given
-    lo, hi, a_min = dt_key(reached[_L], end[_L], min(reached[_A], u[_A]), l_lo, l_hi)
+    still = c1[_L] == 0.0 and c2_l == 0.0 and end[_L] == reached[_L]
+    lo, hi, a_min = dt_key(reached[_L], end[_L], min(reached[_A], u[_A]), l_lo, l_hi, still)
     dt_limit = _cached_dt(f64_2d(tab, E_DT), int(work[W_N_DT]), lo, hi, a_min)
     if dt_limit == 0.0:
         work[W_KEY], work[W_KEY + 1], work[W_KEY + 2] = lo, hi, a_min
