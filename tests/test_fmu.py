@@ -316,3 +316,18 @@ def test_the_fmus_need_nothing_but_their_requirements(fmu_dir):
                          timeout=600)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     assert "ran; refused:" in out.stdout and "scipy loaded: False" in out.stdout, out.stdout[-2000:]
+
+
+def test_a_taller_building_cosimulates_like_the_monolithic_run(fmu_dir):
+    # the drive FMU knows no building: its run is checked against the elevator's hoistway by the elevator
+    p = es.Parameters(H=201.0, n_landings=65)
+    mono = es.simulate("up-5", p, duration=10.0, progress=False)
+    co = cosimulate("up-5", p, duration=10.0, fmu_dir=fmu_dir, progress=False)
+    assert co["drive.l"][0] == pytest.approx(197.4)
+    assert np.abs(co["rope.y_mid"]).max() == pytest.approx(np.abs(mono["rope.y_mid"]).max(), rel=0.01)
+
+
+def test_a_drive_that_would_end_at_a_negative_rope_length_is_refused_naming_it(fmu_dir):
+    with pytest.raises(CosimError, match=r"l_start = 100 m with l_total = 150 m \(up\) ends at a rope length of -50"):
+        with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+            d.initialise(0.0, {"l_start": 100.0})

@@ -270,3 +270,38 @@ def test_no_step_after_terminate(fmu_dir):
         d.fmu.terminate()
         assert _raw_step(d, 0.01, 0.01) == FMI_ERROR
         assert "after fmi2Terminate" in d.last_error()
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_no_step_ends_past_a_defined_stop_time(fmu_dir, monkeypatch, enabled):
+    if not enabled:
+        monkeypatch.setenv("ELEVATOR_SWAY_FMU_FASTPATH", "0")
+    with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
+        d.fmu.setupExperiment(startTime=0.0, stopTime=0.05)
+        d.fmu.enterInitializationMode()
+        d.fmu.exitInitializationMode()
+        assert [_raw_step(d, 0.01 * k, 0.01) for k in range(5)] == [FMI_OK] * 5  # to the stop time, round-off
+        assert _raw_step(d, 0.05, 0.01) == FMI_ERROR
+        assert "ends past the stop time 0.05 s" in d.last_error()
+        d.fmu.reset()  # a stop time holds until the next fmi2SetupExperiment
+        d.initialise(0.0)  # (no stop time)
+        assert [_raw_step(d, 0.01 * k, 0.01) for k in range(8)] == [FMI_OK] * 8
+
+
+def test_bytes_that_are_no_saved_state_are_refused_with_a_message(fmu_dir):
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        b.initialise(0.0)
+        b.do_step(0.0, 0.01)
+        building_blob = b.fmu.serializeFMUstate(b.fmu.getFMUstate())
+    with FMUInstance(fmu_dir / "ElevatorRopeCarRail.fmu", "e") as e:
+        e.initialise(0.0)
+        blob = e.fmu.serializeFMUstate(e.fmu.getFMUstate())
+        for bad, want in ((blob[:100], "is not one this FMU wrote"),
+                          (building_blob, "saved by a BuildingSway FMU with other variables")):
+            state = e.fmu.deSerializeFMUstate(bad)  # fmi2OK: the bytes are judged when the state is set
+            assert e._raw("fmi2SetFMUstate")(e.fmu.component, state) == FMI_ERROR
+            assert want in e.last_error()
+            e.fmu.reset()
+            e.initialise(0.0)
+        e.fmu.setFMUstate(e.fmu.deSerializeFMUstate(blob))  # a good state still restores
+        assert _raw_step(e, 0.0, 0.01) == FMI_OK

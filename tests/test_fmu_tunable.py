@@ -255,7 +255,7 @@ def test_a_rail_change_through_the_fmu_is_the_components_continuation(fmu_dir):
 
 def test_a_hoistway_change_that_leaves_the_car_outside_is_refused_naming_it():
     p, comp, _ = _swayed_at(50)
-    with pytest.raises(ParameterError, match=r"n_landings = 20 .* the car, at drive.l = 20.4 m, would be outside"):
+    with pytest.raises(ParameterError, match=r"with n_landings = 20 the hoistway.* at drive.l = 20.4 m, would be outside"):
         comp.continued(p.replace(n_landings=20))
     with pytest.raises(ParameterError, match="H cannot change during a run"):
         comp.continued(p.replace(H=180.0))

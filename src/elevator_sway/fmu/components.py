@@ -232,9 +232,10 @@ class ElevatorComponent:
                                      "before initialisation, or use fmi2Reset)")
         l, lo, hi = float(self.reached[_L]), params.rope_length_min, params.rope_length_max
         if not lo - 1e-9 <= l <= hi + 1e-9:
-            raise ParameterError(f"with n_landings = {params.n_landings} and storey_height = {params.storey_height:g} m "
-                                 f"the hoistway's rope lengths are [{lo:g}, {hi:g}] m: the car, at drive.l = {l:.6g} "
-                                 "m, would be outside it")
+            changed = [n for n in ("n_landings", "storey_height", "h_T", "h_B") if getattr(params, n) != getattr(p0, n)]
+            what = " and ".join(f"{n} = {getattr(params, n):g}" for n in changed) or "these parameters"
+            raise ParameterError(f"with {what} the hoistway's rope lengths are [{lo:g}, {hi:g}] m: the car, at "
+                                 f"drive.l = {l:.6g} m, would be outside it")
         new = ElevatorComponent(params, self.reached, t0=self.time)
         s = new.solver
         s.carry[:] = old.carry
@@ -481,6 +482,8 @@ class DriveComponent:
 
     Parameters as :class:`elevator_sway.profile.Profile` (``direction`` "up" or "down"; the car stands at
     ``l_start`` until ``t_start`` and at the end of the run after it); ``parked``: the car stands at ``l_start``.
+    With ``params``, the run must stay inside their hoistway; without (the FMU: a drive knows no building), the
+    rope length must stay > 0, and the elevator refuses a length outside its own hoistway when it gets one.
     """
 
     def __init__(self, l_start: float = 167.4, l_total: float = 150.0, t_total: float = 36.0, v_max: float = 5.0,
@@ -488,11 +491,13 @@ class DriveComponent:
                  params: Parameters | None = None, parked: bool = False) -> None:
         self.profile = ParkedDrive(l_start) if parked else Profile(l_start, l_total, t_total, v_max, a_max, direction,
                                                                     t_start)
-        p = params or Parameters()
         lo, hi = sorted((self.profile.l_start, self.profile.l_end))
-        if lo < p.rope_length_min - 1e-9 or hi > p.rope_length_max + 1e-9:
-            raise ParameterError(f"l_start = {l_start} m with l_total = {l_total} m ({direction}) leaves the hoistway "
-                                 f"[{p.rope_length_min:g}, {p.rope_length_max:g}] m of rope lengths")
+        if params is not None and (lo < params.rope_length_min - 1e-9 or hi > params.rope_length_max + 1e-9):
+            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) leaves the "
+                                 f"hoistway [{params.rope_length_min:g}, {params.rope_length_max:g}] m of rope lengths")
+        if lo <= 0.0:
+            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) ends at a rope "
+                                 f"length of {self.profile.l_end:g} m: it must stay > 0")
         parked_at = self.profile.l_start if parked else 0.0
         self.cfg = np.array([1.0 if parked else 0.0, parked_at])
         self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table

@@ -80,6 +80,8 @@ typedef struct {
     es_step_fn step;
     int64_t* table;
     double* time;
+    int stop_defined;    /* fmi2SetupExperiment's stop time: no step may end beyond it (FMI 2.0) */
+    double stop;
     int nvars;
     es_var vars[ES_MAX_VARS];
     int16_t slot[ES_MAX_VR]; /* value reference -> index into vars, -1 = not published */
@@ -210,6 +212,7 @@ FMI2_Export fmi2Status fmi2Reset(fmi2Component c)
     if (!c) return fmi2Error;
     Inst* in = (Inst*)c;
     in->armed = 0;
+    in->stop_defined = 0;
     if (!f) f = (fmi2ResetTYPE*)sym("fmi2Reset");
     if (!f) return fmi2Error;
     es_claimable = in; /* pythonfmu constructs a new Python object */
@@ -223,7 +226,10 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
     static fmi2DoStepTYPE* f = NULL;
     if (!c) return fmi2Error;
     Inst* in = (Inst*)c;
-    if (in->armed && !in->failed && in->step(in->table, t, h) == ES_DONE) {
+    /* a step past the stop time goes to Python, which refuses it with a message */
+    double scale = in->stop > 1.0 ? in->stop : in->stop < -1.0 ? -in->stop : 1.0; /* (no libm in C hosts) */
+    int past_stop = in->stop_defined && t + h > in->stop + 1e-9 * scale;
+    if (in->armed && !in->failed && !past_stop && in->step(in->table, t, h) == ES_DONE) {
         *in->time = t + h;
         return fmi2OK;
     }
@@ -277,8 +283,19 @@ FMI2_Export fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[
 }
 
 FWD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]), (c, on, n, cats))
-REBUILDS(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tol_def, fmi2Real tol, fmi2Real t0, fmi2Boolean stop_def,
-                              fmi2Real t1), (c, tol_def, tol, t0, stop_def, t1))
+FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tol_def, fmi2Real tol, fmi2Real t0,
+                                           fmi2Boolean stop_def, fmi2Real t1)
+{
+    static fmi2SetupExperimentTYPE* f = NULL;
+    if (!c) return fmi2Error;
+    Inst* in = (Inst*)c;
+    in->armed = 0;
+    in->stop_defined = stop_def ? 1 : 0;
+    in->stop = t1;
+    if (!f) f = (fmi2SetupExperimentTYPE*)sym("fmi2SetupExperiment");
+    if (!f) return fmi2Error;
+    return failed_check(c, f(in->real, tol_def, tol, t0, stop_def, t1));
+}
 REBUILDS(fmi2EnterInitializationMode, (fmi2Component c), (c))
 REBUILDS(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FWD(fmi2Terminate, (fmi2Component c), (c))

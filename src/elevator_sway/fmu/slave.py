@@ -148,6 +148,7 @@ class SafeSlave(Fmi2Slave):
         self._rebuild_pending = False  # a fixed parameter changed in initialisation mode after a state restore
         self.terminated = False
         self.start_time = 0.0  # [s], of fmi2SetupExperiment
+        self.stop_time: float | None = None  # [s], of fmi2SetupExperiment (None: not defined)
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
         self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
@@ -276,6 +277,7 @@ class SafeSlave(Fmi2Slave):
     # ---- FMI callbacks -------------------------------------------------------------------------------------
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self.time = self.start_time = float(start_time)
+        self.stop_time = None if stop_time is None else float(stop_time)
 
     def enter_initialization_mode(self) -> None:
         self.in_initialization = True
@@ -304,6 +306,11 @@ class SafeSlave(Fmi2Slave):
             return False
         if self.terminated:
             self.fail("doStep after fmi2Terminate (fmi2Reset starts afresh)")
+            return False
+        stop = self.stop_time
+        if stop is not None and current_time + step_size > stop + 1e-9 * max(1.0, abs(stop)):
+            self.fail(f"a step from t = {current_time:.9g} s over h = {step_size:g} s ends past the stop time "
+                      f"{stop:.9g} s of fmi2SetupExperiment (FMI 2.0 allows no step beyond it)")
             return False
         self.values[PYTHON_STEPS] += 1
         if self.retune_pending and not self._apply_retune():
@@ -419,14 +426,20 @@ class SafeSlave(Fmi2Slave):
     def _get_fmu_state(self) -> dict[str, Any]:
         if self.retune_pending and self.error is None:
             self._apply_retune()  # the saved arrays then belong to the saved parameters
-        meta = {"values": dict(self.values.items()), "error": self.error, "initialised": self.initialised,
-                "time": self.time}
+        meta = {"model": type(self).__name__, "values": dict(self.values.items()), "error": self.error,
+                "initialised": self.initialised, "time": self.time}
         arrays = {k: np.array(v, copy=True) for k, v in (self._guard("get state", self.component_state) or {}).items()}
         return {"meta": meta, "arrays": arrays}
 
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         def restore():
+            if "invalid" in state:
+                raise ValueError(state["invalid"])
             meta = state["meta"]
+            model = meta.get("model", type(self).__name__)
+            if model != type(self).__name__ or set(meta["values"]) != set(self.values):
+                raise ValueError(f"the state was saved by a {model} FMU with other variables: it cannot restore a "
+                                 f"{type(self).__name__}")
             self.values.update(meta["values"])
             self.error = meta["error"]
             self.retune_pending = self._rebuild_pending = False
@@ -447,7 +460,15 @@ class SafeSlave(Fmi2Slave):
 
     @staticmethod
     def _fmu_state_from_bytes(data: bytes) -> dict[str, Any]:
-        with np.load(io.BytesIO(bytes(data)), allow_pickle=False) as z:
-            meta = json.loads(z["__meta__"].tobytes().decode())
-            arrays = {k: z[k].copy() for k in z.files if k != "__meta__"}
+        # never raises (pythonfmu would answer fmi2Fatal): bytes that are no saved state make a state that
+        # fmi2SetFMUstate refuses with fmi2Error, naming why
+        try:
+            with np.load(io.BytesIO(bytes(data)), allow_pickle=False) as z:
+                meta = json.loads(z["__meta__"].tobytes().decode())
+                arrays = {k: z[k].copy() for k in z.files if k != "__meta__"}
+            if not isinstance(meta, dict) or not isinstance(meta.get("values"), dict):
+                raise ValueError("no variable values in it")
+        except Exception as e:
+            return {"invalid": f"the serialised FMU state ({len(data)} bytes) is not one this FMU wrote: "
+                               f"{type(e).__name__}: {e}"}
         return {"meta": meta, "arrays": arrays}
