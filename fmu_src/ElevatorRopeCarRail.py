@@ -78,6 +78,9 @@ class ElevatorRopeCarRail(SafeSlave):
             text = m["description"] + (" (fixed during a run)" if structural else "")
             if f.name in ("T1", "A_roof"):
                 text += " (not used by this FMU: the sway is the input building.y_roof)"
+            if f.name == "output_interval":
+                text += (" (in this FMU the outputs are at the communication points; the automatic dt is the "
+                         "largest output_interval / k under the stability bound)")
             self.declare(f.name, "parameter", f.default, m["unit"], text, m["min"], m["max"], kind=kind,
                          lo_open=m["min_open"], hi_open=m["max_open"], tunable=not structural)
         for name in INPUTS:

@@ -93,7 +93,10 @@ def _ssd(fmu_vars: dict[str, dict[str, str]], sets: list[str], stop_time: float)
     ssd, ssc = NS["ssd"], NS["ssc"]
     root = ET.Element(f"{{{ssd}}}SystemStructureDescription", name="ElevatorInBuilding", version="1.0")
     system = ET.SubElement(root, f"{{{ssd}}}System", name="ElevatorInBuilding",
-                           description="elevator-sway: building sway and car drive into the rope-car-shoe-rail model")
+                           description="elevator-sway: building sway and car drive into the rope-car-shoe-rail model. "
+                           "Each component's ParameterBindings are alternatives, one per named experiment: select one "
+                           f"by its name (Ecos: --parameterSet NAME). A tool that applies all of them in order ends "
+                           f"with the last, {sets[-1]}, the default experiment.")
     elements = ET.SubElement(system, f"{{{ssd}}}Elements")
     for comp, model in COMPONENTS.items():
         c = ET.SubElement(elements, f"{{{ssd}}}Component", name=comp, source=f"resources/{model}.fmu",
@@ -140,7 +143,9 @@ def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiments: list[
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, list(sets), stop))
+            # the default experiment (the first name) last: a tool that applies every binding runs it
+            order = list(sets)[1:] + list(sets)[:1]
+            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, order, stop))
             for model, fmu in fmus.items():
                 z.write(fmu, f"resources/{model}.fmu")
             for name, comps in sets.items():
