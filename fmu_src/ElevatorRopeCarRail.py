@@ -78,6 +78,10 @@ class ElevatorRopeCarRail(SafeSlave):
             text = m["description"] + (" (fixed during a run)" if structural else "")
             if f.name in ("T1", "A_roof"):
                 text += " (not used by this FMU: the sway is the input building.y_roof)"
+            if m["min_open"] or m["max_open"]:  # modelDescription's min/max cannot say that a bound is excluded
+                lo = ("(" if m["min_open"] else "[") + f"{m['min']:g}"
+                hi = f"{m['max']:g}" + (")" if m["max_open"] else "]")
+                text += f" (allowed {lo}, {hi}: an excluded bound is refused)"
             if f.name == "output_interval":
                 text += (" (in this FMU the outputs are at the communication points; the automatic dt is the "
                          "largest output_interval / k under the stability bound)")

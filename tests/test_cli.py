@@ -383,3 +383,15 @@ def test_interrupted_streamed_run_leaves_no_csv(tmp_path, monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         simulate_to_csv(tmp_path / "x.csv", "stationary-middle", duration=30)
     assert os.listdir(tmp_path) == []
+
+
+def test_a_missing_optional_package_names_the_extra_to_install(monkeypatch):
+    import elevator_sway.fmu.master as master
+
+    def no_fmpy(*args, **kwargs):
+        raise ModuleNotFoundError("No module named 'fmpy'", name="fmpy")
+
+    monkeypatch.setattr(master, "cosimulate", no_fmpy)
+    monkeypatch.setattr(master, "cosimulate_to_csv", no_fmpy)
+    rc, _, err = run_main(["cosim", "stationary-bottom", "--duration", "0.1"])
+    assert rc == 5 and "needs the package fmpy: pip install 'elevator-sway[fmu]'" in err

@@ -132,3 +132,14 @@ def test_linearize_refuses_rope_outside_hoistway():
     """A rope length outside the hoistway is refused, naming drive.l."""
     with pytest.raises(ValueError, match="drive.l"):
         linear.linearize(P, 500.0)
+
+
+def test_a_speed_at_the_ropes_critical_speed_is_refused_naming_it():
+    from elevator_sway.rope import critical_speed
+
+    v_crit = critical_speed(100.0, 0.0, P.m_car, P.rho, P.g)
+    linear.linear_model(P, 100.0, v=0.9 * v_crit)  # below it: a model
+    with pytest.raises(ValueError, match=r"drive.v = .* reaches the rope's critical speed 91.1"):
+        linear.linear_model(P, 100.0, v=1.01 * v_crit)
+    with pytest.raises(ValueError, match=r"drive.a = 10.0 m/s2 is outside \(-g, g\)"):
+        linear.linear_model(P, 100.0, a=10.0)

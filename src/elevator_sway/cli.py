@@ -112,8 +112,7 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
 def _cmd_params(args: argparse.Namespace) -> int:
     print(f"{'name':<26} {'default':>12} {'unit':<8} {'range':<22} description")
     for row in parameter_table():
-        rng = "" if row["min"] is None else f"[{row['min']:g}, {row['max']:g}]"
-        print(f"{row['name']:<26} {row['default']!s:>12} {row['unit']:<8} {rng:<22} {row['description']}")
+        print(f"{row['name']:<26} {row['default']!s:>12} {row['unit']:<8} {row['range']:<22} {row['description']}")
     print(f"\nscenario settings (also --set NAME=VALUE): {', '.join(SETTING_NAMES)}")
     return 0
 
@@ -131,6 +130,8 @@ def _cmd_modes(args: argparse.Namespace) -> int:
         raise ParameterError(f"modes takes parameters only, not scenario settings {list(settings)}")
     if (args.l is None) == (args.landing is None):
         raise ParameterError("give exactly one of --l (rope length [m]) or --landing")
+    if args.landing is not None and not 1 <= args.landing <= params.n_landings:
+        raise ParameterError(f"--landing {args.landing}: the landings are 1 ... {params.n_landings}")
     l = args.l if args.l is not None else params.rope_length_at_landing(args.landing)
     lin = linear.linear_model(params, l, v=args.v)
     modes = linear.modal_analysis(lin)
@@ -225,7 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
     pa = sub.add_parser("params", help="list all parameters with units, defaults and ranges")
     pa.set_defaults(func=_cmd_params)
     mo = sub.add_parser("modes", help="natural frequencies, damping and mode make-up of the linearised system")
-    mo.add_argument("--l", type=float, help="rope length [m] (167.4 = bottom landing)")
+    mo.add_argument("--l", type=float, help="rope length [m], e.g. 167.4 (the bottom landing); give --l or --landing")
     mo.add_argument("--landing", type=int, help="or: the landing the car is parked at")
     mo.add_argument("--v", type=float, default=0.0, help="frozen car speed [m/s], > 0 going down (default 0)")
     mo.add_argument("--count", type=int, default=15, help="how many modes to list (default 15)")
@@ -299,8 +300,15 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into e.g. `head`: stop quietly
         sys.stderr.close()
         return 0
+    except ModuleNotFoundError as e:  # an optional part not installed
+        extra = {"fmpy": "fmu", "pythonfmu": "fmu", "ecospy": "ecos", "pyfunnel": "validate",
+                 "openseespy": "validate", "pandas": "pandas", "pyarrow": "pandas"}.get((e.name or "").split(".")[0])
+        hint = f": pip install 'elevator-sway[{extra}]'" if extra else ""
+        print(f"elevator-sway: error: this command needs the package {e.name}{hint}", file=sys.stderr)
+        return 5
     except OSError as e:
-        print(f"elevator-sway: file error: {e}", file=sys.stderr)
+        network = isinstance(e, (ConnectionError, TimeoutError)) or "connect" in str(e).lower()
+        print(f"elevator-sway: {'network' if network else 'file'} error: {e}", file=sys.stderr)
         return 4
 
 

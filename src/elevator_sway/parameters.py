@@ -23,9 +23,9 @@ class ParameterError(ValueError):
 
 
 def _p(default: Any, unit: str, description: str, lo: float | None = None, hi: float | None = None,
-       lo_open: bool = False, hi_open: bool = False) -> Any:
+       lo_open: bool = False, hi_open: bool = False, choices: tuple | None = None) -> Any:
     return field(default=default, metadata={"unit": unit, "description": description, "min": lo, "max": hi,
-                                            "min_open": lo_open, "max_open": hi_open})
+                                            "min_open": lo_open, "max_open": hi_open, "choices": choices})
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ class Parameters:
     zhai_phi: float = _p(0.5, "1", "Zhai parameter phi (velocity); must not exceed psi", 0.0, 1.0)
     zhai_split_min: float = _p(0.1, "1", "smallest step fraction a breakpoint split may create", 0.0, 0.5)
     zhai_ratio_power: int = _p(-1, "1", "variable-step weights after a split: -1 = 1/r (default), +1 = r (MODEL.md §9)",
-                               -1, 1)
+                               -1, 1, choices=(-1, 1))
     output_interval: float = _p(0.005, "s", "spacing of the recorded output samples", 1e-4, 10.0)
 
     def __post_init__(self) -> None:
@@ -222,6 +222,8 @@ def _in_range(f: dataclasses.Field, value: float) -> bool:
 
 
 def _range_text(f: dataclasses.Field) -> str:
+    if f.metadata.get("choices"):
+        return " or ".join(f"{c:+g}" if isinstance(c, (int, float)) else str(c) for c in f.metadata["choices"])
     lo, hi = f.metadata["min"], f.metadata["max"]
     left = "(" if f.metadata["min_open"] else "["
     right = ")" if f.metadata["max_open"] else "]"
@@ -229,9 +231,10 @@ def _range_text(f: dataclasses.Field) -> str:
 
 
 def parameter_table() -> list[dict[str, Any]]:
-    """Rows (name, default, unit, min, max, description) for every parameter."""
+    """Rows (name, default, unit, min, max, range, description) for every parameter; ``range`` is the allowed
+    set as text: "[lo, hi]", with "(" or ")" for an open end, or the choices ("-1 or +1")."""
     rows = []
     for f in dataclasses.fields(Parameters):
         rows.append({"name": f.name, "default": f.default, "unit": f.metadata["unit"], "min": f.metadata["min"],
-                     "max": f.metadata["max"], "description": f.metadata["description"]})
+                     "max": f.metadata["max"], "range": _range_text(f), "description": f.metadata["description"]})
     return rows
