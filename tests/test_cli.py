@@ -395,3 +395,11 @@ def test_a_missing_optional_package_names_the_extra_to_install(monkeypatch):
     monkeypatch.setattr(master, "cosimulate_to_csv", no_fmpy)
     rc, _, err = run_main(["cosim", "stationary-bottom", "--duration", "0.1"])
     assert rc == 5 and "needs the package fmpy: pip install 'elevator-sway[fmu]'" in err
+
+
+def test_a_plate_pressed_deep_into_its_rail_warns(tmp_path):
+    rc, out, _ = run_main(["run", "stationary-top", "--set", "A_roof=2", "--duration", "6", "--out", str(tmp_path),
+                           "--quiet"])
+    assert rc == 0 and "warning: a retainer plate is pressed" in out
+    rc, out, _ = run_main(["run", "stationary-top", "--duration", "6", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0 and "warning" not in out  # the paper's sway stays a small contact

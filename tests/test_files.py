@@ -36,3 +36,14 @@ def test_recorded_sway_drives_a_cli_run(tmp_path, capsys):
     np.testing.assert_allclose(data["buildingy_roof"], 0.02 * np.sin(data["time"]), atol=2e-6)
     assert cli.main(["run", "stationary-middle", "--sway-csv", str(tmp_path / "missing.csv"), "--out",
                      str(tmp_path / "o")]) == 4  # unreadable file: the write/IO error path
+
+
+def test_a_record_shorter_than_the_run_is_said(tmp_path, capsys):
+    path = tmp_path / "short.csv"
+    t = np.arange(0, 2.001, 0.01)
+    path.write_text("time,y_roof\n" + "\n".join(f"{a:.3f},{0.02 * np.sin(a):.6f}" for a in t) + "\n")
+    args = ["run", "stationary-middle", "--sway-csv", str(path), "--out", str(tmp_path / "o"), "--quiet"]
+    assert cli.main(args + ["--duration", "2"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert cli.main(args + ["--duration", "3"]) == 0
+    assert "covers [0, 2] s and the run [0, 3] s" in capsys.readouterr().err

@@ -58,6 +58,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         scenario.sway = tabulated_sway_from_csv(args.sway_csv)
         kept = scenario.description.split(", sine sway")[0]
         scenario.description = f"{kept}, roof sway from {Path(args.sway_csv).name}"
+        t0, t1 = float(scenario.sway.t[0]), float(scenario.sway.t[-1])
+        if t0 > 0.0 or t1 < scenario.duration:
+            print(f"warning: the record {Path(args.sway_csv).name} covers [{t0:g}, {t1:g}] s and the run "
+                  f"[0, {scenario.duration:g}] s: outside the record the roof holds its first or last value "
+                  "(at rest)", file=sys.stderr)
     if args.stream or scenario.duration > STREAM_ABOVE:
         return _run_streamed(args, params, scenario, csv_path, png_path)
     result = simulate(scenario, params, progress=not args.quiet)
@@ -75,8 +80,21 @@ def _cmd_run(args: argparse.Namespace) -> int:
     for s in measures.SHOES:
         print(f"  {s:<10} {pk['shoe.F_' + s]:10.1f} {imp['shoe.F_lp_' + s]:16.1f} {pk['plate.P_' + s]:13.1f} "
               f"{imp['plate.impulse_total_' + s]:17.4f} {1e3 * pk['plate.gap_' + s]:16.3f}")
+    _warn_deep_contact(min(pk["plate.gap_" + s] for s in measures.SHOES))
     print(f"  wrote {csv_path} and {png_path}")
     return 0
+
+
+DEEP_CONTACT = 1e-3
+"""A retainer plate pressed this far [m] into its rail (k_cr x 1 mm = 40 kN at Table 1) is beyond what a penalty
+contact stands for: the run warns."""
+
+
+def _warn_deep_contact(min_gap: float) -> None:
+    if min_gap < -DEEP_CONTACT:
+        print(f"  warning: a retainer plate is pressed {-1e3 * min_gap:.2f} mm into its rail (more than "
+              f"{1e3 * DEEP_CONTACT:g} mm): the penalty contact k_cr stands for a small local deformation, so the "
+              "plate forces of this run are outside what the model can claim")
 
 
 STREAM_ABOVE = 600.0
@@ -99,6 +117,7 @@ def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int
     for s in measures.SHOES:
         print(f"  {s:<10} {lo_hi['shoe.F_' + s][1]:10.1f} {lo_hi['plate.P_' + s][1]:11.1f} "
               f"{lo_hi['plate.J_' + s][1]:21.4f} {1e3 * lo_hi['plate.gap_' + s][0]:14.3f}")
+    _warn_deep_contact(min(lo_hi["plate.gap_" + s][0] for s in measures.SHOES))
     print(f"  wrote {csv_path} and {png_path} (plot of every {max(1, result.rows_written // result.data.shape[0])}"
           "th row)")
     return 0
