@@ -51,7 +51,7 @@ def write_resonance_map(params: Parameters, out: Path, n_positions: int = 200, f
 
     fig, ax = plt.subplots(figsize=(9, 5.5), constrained_layout=True)
     for k in range(n_modes):
-        ax.plot(landing, freqs[:, k], lw=1.2)
+        ax.plot(landing, freqs[:, k], lw=1.2, label=f"mode {k + 1}")
     ax.axhline(f_b, color="k", lw=1.0)
     ax.axhspan(0.9 * f_b, 1.1 * f_b, color="0.8", alpha=0.6, label=f"building {f_b:.3f} Hz +-10 %")
     for c in cross:
@@ -67,7 +67,7 @@ def write_resonance_map(params: Parameters, out: Path, n_positions: int = 200, f
     sec = ax.secondary_xaxis("top", functions=(lambda k: resonance.rope_length_of_landing(params, k),
                                                lambda l: resonance.landing_of_rope_length(params, l)))
     sec.set_xlabel("rope length [m]")
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(loc="upper left", fontsize=7, ncol=2)
     ax.grid(alpha=0.3, which="both")
     fig.savefig(out / "frequencies.png", dpi=110)
     plt.close(fig)
@@ -83,7 +83,8 @@ def write_resonance_map(params: Parameters, out: Path, n_positions: int = 200, f
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True, sharey=True)
     for ax, (name, data), unit in zip(axes, maps.items(), ("m/m", "(m/s2)/m")):
         mesh = ax.pcolormesh(fgrid, landing, np.log10(np.maximum(data, 1e-12)), shading="auto", cmap="viridis")
-        ax.axvline(f_b, color="w", lw=0.8, ls="--")
+        ax.axvline(f_b, color="w", lw=0.8, ls="--", label=f"building {f_b:.3f} Hz")
+        ax.legend(loc="upper right", fontsize=8)
         ax.set_xlabel("frequency [Hz]")
         ax.set_title(f"log10 |{name} / building.y_roof| [{unit}]", fontsize=10)
         fig.colorbar(mesh, ax=ax)

@@ -295,12 +295,13 @@ def table2_figures(rows: list[dict], out: Path) -> list[Path]:
     files.append(out / "figure17_rope.png")
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
-    for number, key, label in ((18, "F_{}_lowpass_peak_moving", "peak contact force while moving (20 Hz low-pass) [N]"),
-                               (19, "gap_{}_min_moving", "minimum plate gap while moving [m] (< 0: plate on rail)")):
+    for number, key, label, scale in (
+            (18, "F_{}_lowpass_peak_moving", "peak contact force while moving\n(20 Hz low-pass) [N]", 1.0),
+            (19, "gap_{}_min_moving", "minimum plate gap while moving [mm]\n(< 0: plate on the rail)", 1e3)):
         fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True, sharey=True)
         for ax, d in zip(axes, ("up", "down")):
             for s in ("UL", "UR", "LL", "LR"):
-                ax.plot(v, series(key.format(s), d), "o-", label=s)
+                ax.plot(v, scale * np.asarray(series(key.format(s), d), dtype=float), "o-", label=s)
             ax.set_title(f"Figure {number}: {d}", fontsize=10)
             ax.set_xlabel("v_max [m/s]")
             ax.grid(alpha=0.3)
