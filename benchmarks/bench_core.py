@@ -27,7 +27,7 @@ import scipy
 from scipy.integrate import solve_ivp
 
 import elevator_sway as es
-from elevator_sway import solver, system
+from elevator_sway import measures, solver, system
 
 EXPERIMENTS = ("stationary-bottom", "up-5")
 REPEATS = 3                 # Zhai runs timed; the best counts
@@ -47,7 +47,7 @@ IVP_FALLBACK_WINDOW = 20.0  # [s]
 PILOT_WINDOW = 1.0          # [s] short solve_ivp run that estimates the cost of a full one
 QUICK_WINDOW = 5.0          # [s]
 PEAK_TOLERANCE = 0.01       # relative, peak |rope.y_mid|
-RMS_TOLERANCE = 0.05        # relative, RMS of shoe.F_UL (up-5's repeated plate impacts: Zhai at dt/4 moves it 2.6 %)
+RMS_TOLERANCE = 0.05        # relative, RMS of shoe.F_UL's interval means (to the end of the cruise for a run)
 RTF_TARGET = 300.0
 RATIO_TARGET = 50.0
 
@@ -93,6 +93,7 @@ class IvpRun:
     note: str         # why this window
     y_mid: np.ndarray  # rope midpoint [m]
     f_ul: np.ndarray   # upper-left shoe force [N]
+    j_ul: np.ndarray   # its cumulative impulse [N.s] (integrated with the state: interval means converge)
 
 
 def time_zhai(name: str, params: es.Parameters, duration: float | None = None) -> ZhaiRun:
@@ -116,7 +117,12 @@ def rope_midpoint(X: np.ndarray, n_seg: int) -> np.ndarray:
 
 
 class FirstOrderModel:
-    """The coupled model as y' = f(t, y), y = [X, V], for ``solve_ivp``; starts at the solver's equilibrium."""
+    """The coupled model as y' = f(t, y), y = [X, V, J], for ``solve_ivp``; starts at the solver's equilibrium.
+
+    J [N.s] is the upper-left shoe's cumulative impulse (J' = F_UL), integrated with the state as the Zhai
+    kernel integrates shoe.J_UL, so that both give the mean force over each output interval: every impact
+    counts, where raw samples of an impact-laden force catch or miss the impacts.
+    """
 
     def __init__(self, params: es.Parameters, scenario: es.Scenario) -> None:
         inp0 = scenario.inputs(np.array([0.0]))[0]
@@ -124,7 +130,7 @@ class FirstOrderModel:
         self.scenario = scenario
         self.model = start.model
         self.n = start.X.size
-        self.y0 = np.concatenate([start.X, np.zeros(self.n)])
+        self.y0 = np.concatenate([start.X, np.zeros(self.n), [0.0]])
         self.phi_up = np.empty(self.model.n_modes)
         self.phi_low = np.empty(self.model.n_modes)
         self.z_cache = system.fresh_z_cache()
@@ -134,14 +140,14 @@ class FirstOrderModel:
 
     def _accelerations(self, t: float, y: np.ndarray) -> None:
         inp = self.scenario.inputs(np.array([t]))[0]
-        system.accelerations(y[:self.n], y[self.n:], inp, self.model, self.phi_up, self.phi_low, self.z_cache,
-                             self.shoes, self.A)
+        system.accelerations(y[:self.n], y[self.n:2 * self.n], inp, self.model, self.phi_up, self.phi_low,
+                             self.z_cache, self.shoes, self.A)
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """[V, A] at time t [s] and state y."""
+        """[V, A, F_UL] at time t [s] and state y."""
         self.calls += 1
         self._accelerations(t, y)
-        return np.concatenate([y[self.n:], self.A])
+        return np.concatenate([y[self.n:2 * self.n], self.A, [self.shoes[0, system.S_FORCE]]])
 
     def shoe_forces(self, t: np.ndarray, Y: np.ndarray, shoe: int = 0) -> np.ndarray:
         """Contact force [N] of shoe ``shoe`` (0 = UL) at times t and states Y (one row per time)."""
@@ -184,7 +190,7 @@ def run_ivp(fom: FirstOrderModel, t_eval: np.ndarray, method: str, rtol: float, 
     nfev = fom.calls
     states = np.ascontiguousarray(sol.y.T)
     return IvpRun(method, rtol, atol, wall, nfev, float(t_eval[-1] - t_eval[0]), note,
-                  rope_midpoint(states, fom.model.n_seg), fom.shoe_forces(sol.t, states))
+                  rope_midpoint(states, fom.model.n_seg), fom.shoe_forces(sol.t, states), states[:, -1].copy())
 
 
 def rms(x: np.ndarray) -> float:
@@ -217,7 +223,18 @@ def print_zhai(run: ZhaiRun) -> None:
 def compare(zhai: ZhaiRun, ivp: IvpRun) -> dict[str, float]:
     """Print the solve_ivp figures beside Zhai's over the same span; returns the comparison figures."""
     peak_z, peak_i = float(np.abs(zhai.result["rope.y_mid"]).max()), float(np.abs(ivp.y_mid).max())
-    rms_z, rms_i = rms(zhai.result["shoe.F_UL"]), rms(ivp.f_ul)
+    # the RMS of the mean force over each output interval (from the cumulative impulses), to the end of the
+    # cruise for a run: from the deceleration on the upper shaft's plate impacts do not converge (Zhai at other
+    # steps moves them 2-9 %, benchmarks/cosim_accuracy.py); the whole run when parked
+    n = ivp.j_ul.size
+    t = zhai.result.time[:n]
+    end = measures.steady_window(zhai.result)[1] if hasattr(zhai.result.scenario.drive, "times") else t[-1]
+    keep = 0.5 * (t[1:] + t[:-1]) <= end + 1e-9
+    mean_z = np.diff(zhai.result["shoe.J_UL"][:n]) / np.diff(t)
+    mean_i = np.diff(ivp.j_ul) / np.diff(t)
+    rms_z, rms_i = rms(mean_z[keep]), rms(mean_i[keep])
+    raw = t <= end + 1e-9
+    raw_z, raw_i = rms(zhai.result["shoe.F_UL"][:n][raw]), rms(ivp.f_ul[raw])
     row = {"peak_diff": relative(peak_i, peak_z), "rms_diff": relative(rms_i, rms_z), "ratio": ivp.wall / zhai.wall}
     print(f"  solve_ivp ({ivp.method}, rtol {ivp.rtol:.0e}, atol {ivp.atol:.0e}; single run, outputs on the Zhai grid)")
     print(f"    window             {ivp.window:g} s ({ivp.note})")
@@ -227,8 +244,11 @@ def compare(zhai: ZhaiRun, ivp: IvpRun) -> dict[str, float]:
           "inner step, set-up included)")
     print(f"    peak |rope.y_mid|  solve_ivp {peak_i:.6f} m, Zhai {peak_z:.6f} m, rel diff {row['peak_diff']:+.2e} "
           f"(tol {PEAK_TOLERANCE:.0%}): {verdict(abs(row['peak_diff']) <= PEAK_TOLERANCE)}")
-    print(f"    RMS shoe.F_UL      solve_ivp {rms_i:.3f} N, Zhai {rms_z:.3f} N, rel diff {row['rms_diff']:+.2e} "
-          f"(tol {RMS_TOLERANCE:.0%}): {verdict(abs(row['rms_diff']) <= RMS_TOLERANCE)}")
+    span = f"[{t[0]:g}, {min(end, t[-1]):g}] s"
+    print(f"    RMS shoe.F_UL      interval means over {span}: solve_ivp {rms_i:.3f} N, Zhai {rms_z:.3f} N, rel diff "
+          f"{row['rms_diff']:+.2e} (tol {RMS_TOLERANCE:.0%}): {verdict(abs(row['rms_diff']) <= RMS_TOLERANCE)}")
+    print(f"                       (raw samples, not judged: solve_ivp {raw_i:.3f} N, Zhai {raw_z:.3f} N, "
+          f"{relative(raw_i, raw_z):+.2e})")
     print(f"    speed ratio        solve_ivp / Zhai wall over the same {ivp.window:g} s: {row['ratio']:.1f}x "
           f"(Zhai {zhai.wall:.4f} s; target >= {RATIO_TARGET:g}x: {verdict(row['ratio'] >= RATIO_TARGET, 'met', 'below')})")
     return row

@@ -81,7 +81,7 @@ class FunnelResult:
     distance of a test point outside the funnel [signal unit] (0 when inside);
     ``max_error_rel``: the same over the reference's range; ``max_difference``:
     the largest |test - reference| at the test's times (interpolated reference),
-    ``max_difference_rel`` over the range; ``t_max_error`` [s]: where the
+    ``max_difference_rel`` over the range (the magnitude for a constant reference); ``t_max_error`` [s]: where the
     largest excursion (or, if none, difference) is. ``funnel_dir``: pyfunnel's
     output folder when kept (failures), else None.
     """
@@ -144,7 +144,8 @@ def compare_signal(t_reference, y_reference, t_test, y_test, tolerance: Toleranc
     y_tst = np.asarray(y_test, dtype=float)
     tol_y = tolerance.half_width(y_ref)
     span = float(np.ptp(y_ref)) if y_ref.size else 0.0
-    scale = span if span > 0 else max(tol_y, 1e-300)
+    # (a constant signal: its magnitude, so that "/ range" stays a relative difference)
+    scale = span if span > 0 else max(float(np.max(np.abs(y_ref))) if y_ref.size else 0.0, tol_y, 1e-300)
     if t_ref.size < 2 or t_ref.shape != y_ref.shape or t_tst.shape != y_tst.shape or t_tst.size < 2:
         return FunnelResult(False, math.inf, math.inf, math.inf, math.inf, math.nan, 0, tol_y,
                             "reference or test has fewer than 2 samples or mismatched lengths")
