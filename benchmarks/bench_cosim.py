@@ -67,16 +67,16 @@ def best(fn, repeats=REPEATS):
     return min(times), out
 
 
-def interleaved(a, b, repeats=2 * REPEATS):
-    """Time ``a`` and ``b`` alternately ``repeats`` times; returns ((best a, its result), (best b, its result))."""
-    times: tuple[list, list] = ([], [])
-    results = [None, None]
+def interleaved(*fns, repeats=2 * REPEATS):
+    """Time the functions alternately ``repeats`` times; returns (best time, its result) for each."""
+    times: list[list] = [[] for _ in fns]
+    results = [None] * len(fns)
     for _ in range(repeats):
-        for i, fn in enumerate((a, b)):
+        for i, fn in enumerate(fns):
             t0 = time.perf_counter()
             results[i] = fn()
             times[i].append(time.perf_counter() - t0)
-    return (min(times[0]), results[0]), (min(times[1]), results[1])
+    return [(min(t), r) for t, r in zip(times, results)]
 
 
 def load_time(fmu: Path, cache: Path) -> tuple[float, str]:
@@ -103,16 +103,20 @@ def main() -> int:
     es.simulate(name, duration=1.0, progress=False)
     cosimulate(name, duration=1.0, step=h, fmu_dir=fmu_dir, progress=False)
     # interleaved, so that a burst of load on the shared machine hits both alike; best of each
-    (t_mono, mono), (t_co, co) = interleaved(lambda: es.simulate(name, duration=T, progress=False),
-                                             lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir,
-                                                                progress=False))
+    # the monolithic run as a user runs it (5 ms output) and with the co-simulation's output spacing
+    same_rows = es.Parameters(output_interval=h)
+    (t_mono, mono), (t_mono_h, _), (t_co, co) = interleaved(
+        lambda: es.simulate(name, duration=T, progress=False),
+        lambda: es.simulate(name, same_rows, duration=T, progress=False),
+        lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
     os.environ["ELEVATOR_SWAY_FMU_FASTPATH"] = "0"
     t_slow, slow = best(lambda: cosimulate(name, duration=T, step=h, fmu_dir=fmu_dir, progress=False))
     del os.environ["ELEVATOR_SWAY_FMU_FASTPATH"]
     t_setup, _ = best(lambda: Cosimulation(name, step=h, fmu_dir=fmu_dir).close())
     print(f"\nmonolithic simulate():        {t_mono:7.3f} s wall, real-time factor {T / t_mono:6.0f}")
+    print(f"  with output every {h:g} s, as the co-simulation records: {t_mono_h:.3f} s")
     print(f"co-simulation (3 FMUs, fmpy): {t_co:7.3f} s wall, real-time factor {T / t_co:6.0f}, "
-          f"ratio {t_co / t_mono:.2f}x (target <= 1.5x)")
+          f"ratio {t_co / t_mono:.2f}x (target <= 1.5x); {t_co / t_mono_h:.2f}x against the same output spacing")
     print(f"  of which loading and initialising the three FMUs: {t_setup:.3f} s")
     print(f"  the same without the compiled fast path (ELEVATOR_SWAY_FMU_FASTPATH=0, every call through Python): "
           f"{t_slow:.3f} s, ratio {t_slow / t_mono:.2f}x")
