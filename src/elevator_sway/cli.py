@@ -118,8 +118,8 @@ def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int
         print(f"  {s:<10} {lo_hi['shoe.F_' + s][1]:10.1f} {lo_hi['plate.P_' + s][1]:11.1f} "
               f"{lo_hi['plate.J_' + s][1]:21.4f} {1e3 * lo_hi['plate.gap_' + s][0]:14.3f}")
     _warn_deep_contact(min(lo_hi["plate.gap_" + s][0] for s in measures.SHOES))
-    print(f"  wrote {csv_path} and {png_path} (plot of every {max(1, result.rows_written // result.data.shape[0])}"
-          "th row)")
+    every = max(1, result.rows_written // result.data.shape[0])
+    print(f"  wrote {csv_path} and {png_path} (the plot shows {'every row' if every == 1 else f'1 row in {every}'})")
     return 0
 
 

@@ -9,6 +9,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .solver import COLUMNS, UNITS
+from .system import SHOES
+
 DESCRIPTION = ("Co-simulate a named experiment with the three FMUs (BuildingSway, ElevatorDrive, "
                "ElevatorRopeCarRail) through fmpy at a fixed communication step; write the CSV (same columns as "
                "'elevator-sway run') and a PNG, print the peaks. Build the FMUs first: python build_fmu.py")
@@ -63,11 +66,13 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
         return 3
-    res.plot(png)
+    res.plot(png, note=f"co-simulated: three FMUs, {args.step:g} s communication step")
     print(f"{args.experiment}: co-simulated {duration:g} s with a {args.step:g} s communication step in "
           f"{res.wall_time:.2f} s (real-time factor {duration / res.wall_time:.0f}); smallest Zhai step {res.dt:.3g} s")
-    for name in ("rope.y_mid", "car.y", "car.a_y", "shoe.F_UL", "shoe.F_LL", "plate.P_UL"):
-        print(f"  peak |{name}| {peaks[name]:.6g}")
+    units = dict(zip(COLUMNS, UNITS))
+    names = ["rope.y_mid", "car.y", "car.a_y"] + [f"{k}_{s}" for k in ("shoe.F", "plate.P") for s in SHOES]
+    for name in names:
+        print(f"  peak |{name}| {peaks[name]:.6g} {units[name]}")
     print(f"  csv: {csv}\n  png: {png}")
     return 0
 

@@ -8,8 +8,9 @@ import numpy as np
 __all__ = ["plot_result"]
 
 
-def plot_result(result, path: str | os.PathLike | None = None):
-    """Three stacked panels against time; saves a PNG to ``path`` if given. Returns the matplotlib Figure."""
+def plot_result(result, path: str | os.PathLike | None = None, note: str | None = None):
+    """Three stacked panels against time; saves a PNG to ``path`` if given (``note``: added to the title).
+    Returns the matplotlib Figure."""
     import matplotlib
 
     if path is not None:
@@ -35,6 +36,8 @@ def plot_result(result, path: str | os.PathLike | None = None):
         ax2.plot(t, result["drive.l"], color="0.6", lw=0.8, ls=":")
         ax2.set_ylabel("rope length l [m]", color="0.5")
     title = result.scenario.name + (f" - {result.scenario.description}" if result.scenario.description else "")
+    if note:
+        title += f"\n{note}"
     fig.suptitle(title, fontsize=9)
     for ax in axes:
         ax.grid(alpha=0.3)

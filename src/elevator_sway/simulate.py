@@ -110,11 +110,12 @@ class Result:
             np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")
         return Path(path)
 
-    def plot(self, path: str | os.PathLike | None = None):
-        """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16)."""
+    def plot(self, path: str | os.PathLike | None = None, note: str | None = None):
+        """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16); ``note`` is
+        added to the title. Returns the matplotlib Figure."""
         from .plot import plot_result
 
-        return plot_result(self, path)
+        return plot_result(self, path, note)
 
 
 def _prepare(scenario, params, duration, settings):
