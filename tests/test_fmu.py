@@ -92,13 +92,17 @@ def _rms(t, x, window=None):
     return float(np.sqrt(np.mean(x[sel] ** 2)))
 
 
-def _interval_rms(result, shoe: str, grid: np.ndarray, window) -> float:
-    """RMS [N] over ``window`` of a shoe's mean force over each interval of ``grid`` (from its cumulative impulse:
-    every impact counts, whatever the output rate; a measure that converges with dt, MODEL.md §9)."""
+def _interval_means(result, shoe: str, grid: np.ndarray, window) -> np.ndarray:
+    """A shoe's mean force [N] over each interval of ``grid`` inside ``window`` (from its cumulative impulse: every
+    impact counts, whatever the output rate; a measure that converges with dt, MODEL.md §9)."""
     J = np.interp(grid, result.time, result[f"shoe.J_{shoe}"])
     mid, f = 0.5 * (grid[1:] + grid[:-1]), np.diff(J) / np.diff(grid)
-    sel = (mid >= window[0]) & (mid <= window[1])
-    return float(np.sqrt(np.mean(f[sel] ** 2)))
+    return f[(mid >= window[0]) & (mid <= window[1])]
+
+
+def _interval_rms(result, shoe: str, grid: np.ndarray, window) -> float:
+    """RMS [N] over ``window`` of :func:`_interval_means`."""
+    return float(np.sqrt(np.mean(_interval_means(result, shoe, grid, window) ** 2)))
 
 
 @pytest.mark.parametrize("name", ["stationary-bottom", "up-5"])
@@ -119,6 +123,9 @@ def test_cosimulation_matches_the_monolithic_run(fmu_dir, name):
         assert a == pytest.approx(b, rel=0.02), s
         a, b = _interval_rms(co, s, co.time, window), _interval_rms(mono, s, co.time, window)
         assert a == pytest.approx(b, rel=0.02), s
+        # and the fluctuation alone (the lower shoes' RMS is mostly their ~100 N preload): measured within 1.9 %
+        a, b = (np.std(_interval_means(r, s, co.time, window)) for r in (co, mono))
+        assert a == pytest.approx(b, rel=0.03), s
     if not name.startswith("stationary"):
         finer = es.simulate(name, es.Parameters().replace(dt_cap=0.5 * es.Parameters().dt_cap), progress=False)
         rest = (end, co.time[-1])
