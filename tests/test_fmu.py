@@ -132,6 +132,12 @@ def test_cosimulation_matches_the_monolithic_run(fmu_dir, name):
         moved = [abs(_interval_rms(finer, s, co.time, rest) / _interval_rms(mono, s, co.time, rest) - 1)
                  for s in ("UL", "UR", "LL", "LR")]
         assert max(moved) > 0.02, moved  # the justification for the window (else widen it to the whole run)
+        # a coarse guard there all the same: measured up to 9.7 % (deceleration) and 11 % (after arrival), where
+        # the monolithic run moves up to 7.5 % with its own step (benchmarks/cosim_accuracy.py)
+        for part in ((end, 41.0), (41.0, co.time[-1])):
+            for s in ("UL", "UR", "LL", "LR"):
+                a, b = _interval_rms(co, s, co.time, part), _interval_rms(mono, s, co.time, part)
+                assert a == pytest.approx(b, rel=0.2), (part, s)
     # the drive FMU's profile is the library's
     assert np.allclose(co["drive.l"], np.interp(co.time, mono.time, mono["drive.l"]), atol=1e-9)
 
@@ -335,6 +341,6 @@ def test_a_taller_building_cosimulates_like_the_monolithic_run(fmu_dir):
 
 
 def test_a_drive_that_would_end_at_a_negative_rope_length_is_refused_naming_it(fmu_dir):
-    with pytest.raises(CosimError, match=r"l_start = 100 m with l_total = 150 m \(up\) ends at a rope length of -50"):
+    with pytest.raises(CosimError, match=r"l_start = 100 m .* runs from a rope length of 100 m to -50 m: it must stay > 0"):
         with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
             d.initialise(0.0, {"l_start": 100.0})

@@ -299,6 +299,7 @@ def test_bytes_that_are_no_saved_state_are_refused_with_a_message(fmu_dir):
         for bad, want in ((blob[:100], "is not one this FMU wrote"),
                           (building_blob, "saved by a BuildingSway FMU with other variables")):
             state = e.fmu.deSerializeFMUstate(bad)  # fmi2OK: the bytes are judged when the state is set
+            state = e.fmu.deSerializeFMUstate(e.fmu.serializeFMUstate(state))  # (and it serialises as such)
             assert e._raw("fmi2SetFMUstate")(e.fmu.component, state) == FMI_ERROR
             assert want in e.last_error()
             e.fmu.reset()

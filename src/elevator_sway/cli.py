@@ -321,12 +321,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     except ModuleNotFoundError as e:  # an optional part not installed
         extra = {"fmpy": "fmu", "pythonfmu": "fmu", "ecospy": "ecos", "pyfunnel": "validate",
-                 "openseespy": "validate", "pandas": "pandas", "pyarrow": "pandas"}.get((e.name or "").split(".")[0])
+                 "openseespy": "validate", "pandas": "pandas"}.get((e.name or "").split(".")[0])
         hint = f": pip install 'elevator-sway[{extra}]'" if extra else ""
         print(f"elevator-sway: error: this command needs the package {e.name}{hint}", file=sys.stderr)
         return 5
     except OSError as e:
-        network = isinstance(e, (ConnectionError, TimeoutError)) or "connect" in str(e).lower()
+        # (a Dask scheduler that does not answer raises a plain OSError "Timed out trying to connect ...")
+        network = isinstance(e, (ConnectionError, TimeoutError)) or (e.errno is None and "connect" in str(e).lower())
         print(f"elevator-sway: {'network' if network else 'file'} error: {e}", file=sys.stderr)
         return 4
 

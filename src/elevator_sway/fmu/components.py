@@ -416,8 +416,9 @@ class BuildingComponent:
         k, e, c, s = z * w / wd, math.exp(-z * w * h), math.cos(wd * h), math.sin(wd * h)
         p11, p12 = e * (c + k * s), e * s / wd
         p21, p22 = -e * w * w / wd * s, e * (c - k * s)
-        # Gamma = (int_0^h Phi_12, int_0^h Phi_22) = ((1 - Phi_11) / w^2, Phi_12); 1 - Phi_11 in a form that keeps
-        # its digits for small w h (exp - 1 and cos - 1 taken without cancellation)
+        # Gamma = (int_0^h Phi_12, int_0^h Phi_22) = ((1 - Phi_11) / w^2, Phi_12); 1 - Phi_11 from exp - 1 and
+        # cos - 1 (expm1, sin^2), not from Phi_11 itself: its first-order terms still cancel, so its relative error
+        # grows as h shrinks (5e-13 at h = 1e-5 s, 1e-14 at 1e-3 s and above; checked against expm and mpmath)
         em1, cm1 = math.expm1(-z * w * h), -2.0 * math.sin(0.5 * wd * h) ** 2
         one_minus_p11 = -(cm1 + k * s + em1 * (1.0 + cm1 + k * s))
         self.prop[:] = [h, p11, p12, p21, p22, one_minus_p11 / (w * w), p12]
@@ -496,8 +497,8 @@ class DriveComponent:
             raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) leaves the "
                                  f"hoistway [{params.rope_length_min:g}, {params.rope_length_max:g}] m of rope lengths")
         if lo <= 0.0:
-            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) ends at a rope "
-                                 f"length of {self.profile.l_end:g} m: it must stay > 0")
+            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
+                                 f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
         parked_at = self.profile.l_start if parked else 0.0
         self.cfg = np.array([1.0 if parked else 0.0, parked_at])
         self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table

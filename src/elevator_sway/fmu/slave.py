@@ -454,6 +454,10 @@ class SafeSlave(Fmi2Slave):
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
         buf = io.BytesIO()
+        if "invalid" in state:  # (a state deserialised from bad bytes stays that, refused when it is set)
+            header = np.frombuffer(json.dumps({"invalid": state["invalid"]}).encode(), dtype=np.uint8)
+            np.savez(buf, __meta__=header)
+            return buf.getvalue()
         header = np.frombuffer(json.dumps(state["meta"]).encode(), dtype=np.uint8)
         np.savez(buf, __meta__=header, **state["arrays"])
         return buf.getvalue()
@@ -466,6 +470,8 @@ class SafeSlave(Fmi2Slave):
             with np.load(io.BytesIO(bytes(data)), allow_pickle=False) as z:
                 meta = json.loads(z["__meta__"].tobytes().decode())
                 arrays = {k: z[k].copy() for k in z.files if k != "__meta__"}
+            if isinstance(meta, dict) and isinstance(meta.get("invalid"), str):
+                return {"invalid": meta["invalid"]}
             if not isinstance(meta, dict) or not isinstance(meta.get("values"), dict):
                 raise ValueError("no variable values in it")
         except Exception as e:
