@@ -7,7 +7,8 @@ load. :func:`prepare` copies the shipped package once to a per-user folder named
 and imports it from there, so the kernels compile once per user and library version. When the host has
 already imported ``elevator_sway`` (an fmpy master in the same process), that copy is used if it is the same
 library; if it is another version, loading fails with an ImportError that says so (one process cannot hold two
-versions of one package).
+versions of one package). In a host that has not loaded numpy, it also sets ``OPENBLAS_NUM_THREADS=1`` unless
+the host set it (see :func:`prepare`).
 """
 from __future__ import annotations
 
@@ -52,6 +53,13 @@ def prepare() -> None:
     shipped = Path(__file__).resolve().parent / "elevator_sway"
     if not (shipped / "__init__.py").exists():
         return
+    if "numpy" not in sys.modules:
+        # the FMU's interpreter is the first to load numpy (a C/C++ host): one OpenBLAS thread, unless the host
+        # says otherwise. An OpenBLAS thread pool is of no use to the FMUs' small problems, and its shutdown at
+        # process exit (joining its threads in a library destructor, with the interpreter never finalised)
+        # corrupted the heap in about 4 % of Ecos runs ("corrupted double-linked list", SIGABRT after the
+        # results were written)
+        os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if "elevator_sway" in sys.modules:
         _check_same_library(sys.modules["elevator_sway"], shipped)
         return

@@ -89,3 +89,14 @@ def test_a_c_host_exits_normally_with_all_its_exit_handlers(built, tmp_path):
                         str(log)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert log.read_text() == "after\nbefore\n"
+
+
+@pytest.mark.slow
+def test_ecos_exits_cleanly_run_after_run(built, tmp_path):
+    # before the FMU boot kept OpenBLAS to one thread, about 4 % of these runs ended in SIGABRT after the results
+    # were written (the thread pool's shutdown in a library destructor, "corrupted double-linked list"): 100 runs
+    # without one would then have had a chance of 1.7 %
+    from elevator_sway.fmu.ecos import run_ecos
+
+    for k in range(100):
+        run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", "stationary-middle", 1.0, 0.01, workdir=tmp_path / str(k))
