@@ -483,20 +483,16 @@ class DriveComponent:
 
     Parameters as :class:`elevator_sway.profile.Profile` (``direction`` "up" or "down"; the car stands at
     ``l_start`` until ``t_start`` and at the end of the run after it); ``parked``: the car stands at ``l_start``.
-    With ``params``, the run must stay inside their hoistway; without (the FMU: a drive knows no building), the
-    rope length must stay > 0, and the elevator refuses a length outside its own hoistway when it gets one.
+    A drive knows no building: the rope length must stay > 0, and the elevator refuses a length outside its own
+    hoistway when it gets one.
     """
 
     def __init__(self, l_start: float = 167.4, l_total: float = 150.0, t_total: float = 36.0, v_max: float = 5.0,
                  a_max: float = 1.0, direction: str = "up", t_start: float = 5.0, t0: float = 0.0,
-                 params: Parameters | None = None, parked: bool = False) -> None:
+                 parked: bool = False) -> None:
         self.profile = ParkedDrive(l_start) if parked else Profile(l_start, l_total, t_total, v_max, a_max, direction,
                                                                     t_start)
-        lo, hi = sorted((self.profile.l_start, self.profile.l_end))
-        if params is not None and (lo < params.rope_length_min - 1e-9 or hi > params.rope_length_max + 1e-9):
-            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) leaves the "
-                                 f"hoistway [{params.rope_length_min:g}, {params.rope_length_max:g}] m of rope lengths")
-        if lo <= 0.0:
+        if min(self.profile.l_start, self.profile.l_end) <= 0.0:
             raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
                                  f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
         parked_at = self.profile.l_start if parked else 0.0
