@@ -230,7 +230,7 @@ def compare(zhai: ZhaiRun, ivp: IvpRun) -> dict[str, float]:
     t = zhai.result.time[:n]
     end = measures.steady_window(zhai.result)[1] if hasattr(zhai.result.scenario.drive, "times") else t[-1]
     keep = 0.5 * (t[1:] + t[:-1]) <= end + 1e-9
-    mean_z = np.diff(zhai.result["shoe.J_UL"][:n]) / np.diff(t)
+    mean_z = measures.interval_mean_force(zhai.result, "shoe.J_UL", t)[1]
     mean_i = np.diff(ivp.j_ul) / np.diff(t)
     rms_z, rms_i = rms(mean_z[keep]), rms(mean_i[keep])
     raw = t <= end + 1e-9

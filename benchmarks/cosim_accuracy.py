@@ -32,8 +32,7 @@ def _raw_rms(result, shoe: str, window) -> float:
 
 
 def _interval_rms(result, shoe: str, grid: np.ndarray, window) -> float:
-    J = np.interp(grid, result.time, result[f"shoe.J_{shoe}"])
-    mid, f = 0.5 * (grid[1:] + grid[:-1]), np.diff(J) / np.diff(grid)
+    mid, f = measures.interval_mean_force(result, f"shoe.J_{shoe}", grid)
     sel = (mid >= window[0]) & (mid <= window[1])
     return float(np.sqrt(np.mean(f[sel] ** 2)))
 

@@ -95,8 +95,7 @@ def _rms(t, x, window=None):
 def _interval_means(result, shoe: str, grid: np.ndarray, window) -> np.ndarray:
     """A shoe's mean force [N] over each interval of ``grid`` inside ``window`` (from its cumulative impulse: every
     impact counts, whatever the output rate; a measure that converges with dt, MODEL.md §9)."""
-    J = np.interp(grid, result.time, result[f"shoe.J_{shoe}"])
-    mid, f = 0.5 * (grid[1:] + grid[:-1]), np.diff(J) / np.diff(grid)
+    mid, f = measures.interval_mean_force(result, f"shoe.J_{shoe}", grid)
     return f[(mid >= window[0]) & (mid <= window[1])]
 
 

@@ -21,7 +21,6 @@ roller dashpots), which no proper state-space model can hold;
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -187,17 +186,11 @@ class SecondOrderModel:
 def second_order_model(params: Parameters, l: float, v: float = 0.0, a: float = 0.0,
                        eps: float = 1e-7) -> SecondOrderModel:
     """Jacobians of the coupled system at rope length ``l`` [m], frozen speed ``v`` and acceleration ``a``."""
-    from .rope import critical_speed, rope_length_bounds_check
+    from .rope import rope_length_bounds_check
+    from .solver import check_input_row
 
     rope_length_bounds_check(l, params)
-    if not (math.isfinite(v) and math.isfinite(a)):
-        raise ValueError(f"drive.v = {v!r} m/s and drive.a = {a!r} m/s2 must be finite")
-    if not abs(a) < params.g:
-        raise ValueError(f"drive.a = {a!r} m/s2 is outside (-g, g) = (-{params.g:g}, {params.g:g}) m/s2")
-    v_crit = critical_speed(l, a, params.m_car, params.rho, params.g)
-    if not abs(v) < v_crit:
-        raise ValueError(f"drive.v = {v!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s at l = {l:g} m "
-                         "(MODEL.md §3 needs T - rho v^2 > 0)")
+    check_input_row([0.0, 0.0, l, v, a, 0.0, 0.0], params)  # the time-domain solver's rules on the frozen drive
     model = system.build_model(params)
     X0 = system.static_equilibrium(params, model, l)
     inp0 = np.array([0.0, 0.0, l, v, a, 0.0, 0.0])

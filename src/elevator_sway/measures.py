@@ -39,13 +39,15 @@ def peaks(result) -> dict[str, float]:
     return out
 
 
-def interval_mean_force(result, name: str) -> tuple[np.ndarray, np.ndarray]:
-    """Mean force over each output interval from the cumulative impulse column ``name`` (e.g. ``plate.J_UL``).
+def interval_mean_force(result, name: str, grid: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Mean force over each output interval from the cumulative impulse column ``name`` (e.g. ``plate.J_UL``);
+    with ``grid`` [s], over the intervals of that grid instead (the impulse interpolated there: exact at grid
+    times that are output times, so two runs with different output rates compare on one grid).
 
     Returns (interval mid times [s], mean force [N]).
     """
-    t = result["time"]
-    J = result[name]
+    t = result["time"] if grid is None else np.asarray(grid, dtype=float)
+    J = result[name] if grid is None else np.interp(t, result["time"], result[name])
     return 0.5 * (t[1:] + t[:-1]), np.diff(J) / np.diff(t)
 
 

@@ -26,7 +26,8 @@ from .parameters import ParameterError, Parameters
 from .profile import A_MAX_LIMIT
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
 
-__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "stability_bound", "automatic_dt", "advance"]
+__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "check_input_row", "stability_bound", "automatic_dt",
+           "advance"]
 
 COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"]
            + [f"shoe.F_{s}" for s in system.SHOES] + [f"plate.P_{s}" for s in system.SHOES]
@@ -68,6 +69,28 @@ class DivergenceError(RuntimeError):
 
 class InputError(ValueError):
     """An input signal (sway, drive, actuator) that the model cannot accept; names the input."""
+
+
+def check_input_row(u, params: Parameters) -> None:
+    """Raise :class:`InputError` naming the first of the inputs ``u`` (one row in the order of
+    :data:`elevator_sway.system.INPUTS`) that the model cannot take: not finite, a rope length outside the
+    hoistway, |a| >= g, or |v| at the rope's critical speed (the rules of :meth:`Solver._check_inputs` on one
+    row, with the values in full). Returns None if the row is acceptable."""
+    u = np.asarray(u, dtype=float).reshape(len(system.INPUTS))
+    for name, value in zip(system.INPUTS, u.tolist()):
+        if not math.isfinite(value):
+            raise InputError(f"{name} = {value!r} is not finite")
+    l, v, a, p = float(u[2]), float(u[3]), float(u[4]), params
+    l_lo, l_hi = p.rope_length_min, p.rope_length_max
+    if not l_lo - 1e-9 <= l <= l_hi + 1e-9:
+        raise InputError(f"drive.l = {l!r} m is outside the hoistway: the rope length must lie in "
+                         f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
+    if not abs(a) < p.g:
+        raise InputError(f"drive.a = {a!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
+    v_crit = rope.critical_speed(l, a, p.m_car, p.rho, p.g)
+    if not abs(v) < v_crit:
+        raise InputError(f"drive.v = {v!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
+                         "(MODEL.md §3 needs T - rho v^2 > 0)")
 
 
 @njit(cache=True)

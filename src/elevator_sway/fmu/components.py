@@ -32,9 +32,9 @@ from ..solver import (
     InputError,
     Solver,
     automatic_dt,
+    check_input_row,
     stability_bound,
 )
-from ..system import INPUTS
 from . import kernels
 from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
 from .kernels import dt_key
@@ -147,25 +147,14 @@ class ElevatorComponent:
         """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take.
 
         The compiled :func:`~elevator_sway.fmu.kernels.elevator_inputs_ok` judges (finite, inside the hoistway,
-        |a| < g, below the rope's critical speed: the rules of :meth:`elevator_sway.solver.Solver._check_inputs`
-        on one row); this says which rule an input breaks.
+        |a| < g, below the rope's critical speed); :func:`elevator_sway.solver.check_input_row`, the same rules
+        in Python, says which one an input breaks.
         """
         u = np.asarray(u, dtype=float).reshape(7)
         if kernels.elevator_inputs_ok(u, self.cfg):
             return
-        p, (l_lo, l_hi) = self.params, self._l_bounds
-        for name, value in zip(INPUTS, u.tolist()):
-            if not math.isfinite(value):
-                raise InputError(f"{name} = {value!r} is not finite")
-        l, v, a = float(u[_L]), float(u[_V]), float(u[_A])
-        if not l_lo - 1e-9 <= l <= l_hi + 1e-9:
-            raise InputError(f"drive.l = {l!r} m is outside the hoistway: the rope length must lie in "
-                             f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
-        if not abs(a) < p.g:
-            raise InputError(f"drive.a = {a!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
-        v_crit = math.sqrt((p.m_car + p.rho * l) * (p.g - a) / p.rho)
-        raise InputError(f"drive.v = {v!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
-                         "(MODEL.md §3 needs T - rho v^2 > 0)")
+        check_input_row(u, self.params)
+        raise InputError(f"the inputs {u.tolist()} leave the model's range (refused by the compiled rule)")
 
     def _raise_pending(self) -> None:
         status = self.work[kernels.W_STATUS]
