@@ -49,7 +49,7 @@ def documentation(name: str, cls, slave, folder: Path) -> Path:
         for n, s in slave.specs.items())
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{name}</title></head><body>"
             f"<h1>{name}</h1><p>{html.escape(cls.description)}</p><pre>{html.escape(doc)}</pre>"
-            "<p>Equations: MODEL.md of the elevator-sway project (sections named above); the library "
+            "<p>Equations: docs/model.md of the elevator-sway project (the MODEL.md sections named above); the library "
             "<code>elevator_sway</code> ships in <code>resources/</code>.</p>"
             "<table border='1' cellspacing='0' cellpadding='3'><tr><th>variable</th><th>causality</th><th>unit</th>"
             f"<th>range</th><th>description</th></tr>{rows}</table></body></html>")

@@ -74,7 +74,7 @@ def test_rail_frequencies_match_the_library_modes():
     f_fe = fe.rail_frequencies(p, 8)
     f_lib = rail_model(p).omega[:8] / (2 * np.pi)
     np.testing.assert_allclose(f_fe, f_lib, rtol=1e-6)
-    assert 20.0 < f_fe[0] < 35.0  # MODEL.md: the lowest rail mode is 26 Hz
+    assert 20.0 < f_fe[0] < 35.0  # docs/model.md §6: the lowest rail mode is 26 Hz
 
 
 def test_system_frequencies_match_the_linearised_library_and_the_string():

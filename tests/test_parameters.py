@@ -31,7 +31,7 @@ def _is_int(name):
 
 
 def test_defaults_are_table1():
-    """Every default equals Table 1 of the paper (and the MODEL.md choices)."""
+    """Every default equals Table 1 of the paper (and the choices of docs/model.md)."""
     p = Parameters()
     for name, value in TABLE1.items():
         assert getattr(p, name) == pytest.approx(value, rel=1e-15), name

@@ -2,7 +2,7 @@
 
 The coupled traction rope - car - roller guide shoe - guide rail model of
 Wang et al. (Buildings 2025, 15, 3608), solved by the modified Zhai method.
-See MODEL.md for the equations; one module per physical part:
+The equations are in docs/model.md (cited as "MODEL.md §N" in the sources); one module per physical part:
 
 - :mod:`.rope`     variable-length rope (xi transform, central differences)
 - :mod:`.shoe`     roller guide force law (pre-load, lift-off, retainer plate)

@@ -4,7 +4,7 @@ Every field carries its unit, a description and its allowed range in the
 dataclass metadata; :class:`Parameters` checks every value on construction and
 raises :class:`ParameterError` naming the parameter, the value and the range.
 The defaults are Table 1 of Wang et al. (2025) plus the **[choice]** items of
-MODEL.md (rope damping, rail modal damping, sheave at the roof) and the
+docs/model.md (rope damping, rail modal damping, sheave at the roof) and the
 numerical settings shown converged by ``tests/test_convergence.py``.
 """
 from __future__ import annotations

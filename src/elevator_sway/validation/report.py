@@ -5,7 +5,7 @@ The page (``OUT/report.html``, every figure embedded as a base64 PNG) holds:
 1. the paper's findings (MODEL.md §10, the captions of Figs 8-19), each with the
    numbers this model gives and a PASS/FAIL computed from the runs here, never
    written in; where the model does not reproduce a finding the page says so and
-   gives the reason documented in README.md / MODEL.md;
+   gives the reason documented in README.md / docs/model.md;
 2. Figures 8-19 drawn from this model (8: against the OpenSees FE cross-check
    when that is available; 17-19: :func:`elevator_sway.sweep.table2_figures`);
 3. the cross-checks (OpenSees FE, stiff scipy solver), analytic checks (Bessel
@@ -1084,7 +1084,7 @@ def _page(quick, found, images, extra_ride, checks, ext, run_times, section_time
     h = ["<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
          "<title>elevator-sway validation report</title>", f"<style>{CSS}</style></head><body>",
          "<h1>elevator-sway: validation report</h1>",
-         f"<p>Model: the coupled rope-car-shoe-rail model of Wang et al. (Buildings 2025, 15, 3608), MODEL.md; "
+         f"<p>Model: the coupled rope-car-shoe-rail model of Wang et al. (Buildings 2025, 15, 3608), docs/model.md; "
          f"elevator-sway {_e(es.__version__)}, commit {_e(_git_commit())}; generated {now} in @@WALL@@ s "
          f"({'quick' if quick else 'full'} report: the paper's cases run in full; cross-checks over "
          f"{f'{duration:g} s' if duration is not None else 'their default durations'} simulated, each external part "
@@ -1092,7 +1092,7 @@ def _page(quick, found, images, extra_ride, checks, ext, run_times, section_time
          "end). Table 1 parameters throughout, nothing tuned.</p>",
          f"<p>Findings: {_badge('PASS')} {tally['PASS']} &nbsp; {_badge('FAIL')} {tally['FAIL']} &nbsp; "
          f"{_badge('N/A')} {tally['N/A']}. Every verdict is computed from this run against the criterion shown; "
-         "where the model does not reproduce a finding the reason documented in README.md / MODEL.md is given.</p>",
+         "where the model does not reproduce a finding the reason documented in README.md / docs/model.md is given.</p>",
          "<h2 id='findings-summary'>The paper's findings</h2>"]
     labels: dict[str, str] = {}
     for f in found:
