@@ -105,7 +105,7 @@ def test_frequency_response_against_steady_sine_run(f):
     for name in ("rope.y_mid", "car.a_y"):
         coef, *_ = np.linalg.lstsq(basis, res[name][m], rcond=None)
         measured = (coef[0] + 1j * coef[1]) / amp  # response = Im(H e^{iwt}) for input sin(wt)
-        predicted = H[linear.OUTPUT_NAMES.index(name), 0]
+        predicted = H[linear.signal_index(linear.OUTPUT_NAMES, name), 0]
         assert abs(abs(measured) / abs(predicted) - 1) < 0.02, (name, f, measured, predicted)
         assert abs(np.angle(measured / predicted)) < 0.02, (name, f, np.angle(measured / predicted))
 
@@ -118,7 +118,7 @@ def test_linearize_contract_and_export(tmp_path):
     assert isinstance(sys_l, control.StateSpace)
     assert sys_l.input_labels == list(linear.INPUT_NAMES)
     assert sys_l.output_labels == list(linear.OUTPUT_NAMES)
-    assert sys_l.state_labels[0] == "rope.q1" and "car.theta_dot" in sys_l.state_labels
+    assert sys_l.state_labels[0] == "rope_q1" and "car_theta_dot" in sys_l.state_labels
     lin = linear.linear_model(P, 167.4)
     lin.save_npz(tmp_path / "m.npz")
     with np.load(tmp_path / "m.npz", allow_pickle=False) as d:

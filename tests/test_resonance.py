@@ -25,7 +25,7 @@ def test_modal_response_matches_state_space():
         H = ss(2j * np.pi * f)
         for name in ("rope.y_mid", "car.a_y"):
             got = resonance.response_map([pm], [f], name)[0, 0]
-            want = abs(H[linear.OUTPUT_NAMES.index(name), 0])
+            want = abs(H[linear.signal_index(linear.OUTPUT_NAMES, name), 0])
             assert abs(got / want - 1) < 0.005, (f, name, got, want)
 
 

@@ -31,13 +31,40 @@ from .parameters import Parameters
 from .system import S_FORCE
 
 __all__ = ["linearize", "LinearModel", "SecondOrderModel", "linear_model", "second_order_model", "reduced_model",
-           "modal_analysis", "Mode", "INPUT_NAMES", "OUTPUT_NAMES"]
+           "modal_analysis", "Mode", "control_name", "signal_index", "INPUT_SIGNALS", "OUTPUT_SIGNALS", "INPUT_NAMES",
+           "OUTPUT_NAMES", "INPUT_UNITS", "OUTPUT_UNITS"]
 
-INPUT_NAMES = ("building.y_roof", "actuator.F", "actuator.M")
-OUTPUT_NAMES = ("rope.y_mid", "car.y", "car.theta", "car.a_y", "shoe.F_UL", "shoe.F_UR", "shoe.F_LL", "shoe.F_LR",
-                "rope.F_car")
-_INPUT_SLOTS = (0, 5, 6)  # positions of Y_roof, F_act, M_act in the kernel's input vector
-_YDOT_SLOT = 1
+
+def control_name(signal: str) -> str:
+    """The python-control spelling of a CSV/FMU signal name: ``'rope.y_mid'`` -> ``'rope_y_mid'``.
+
+    python-control reserves '.' for ``system.signal`` references (``elevator.rope_y_mid`` in
+    ``control.interconnect``), so the linear models and plants carry '_' where the CSV columns and
+    FMU variables carry '.'. This is the one mapping between the two spellings.
+    """
+    return signal.replace(".", "_")
+
+
+def signal_index(names, name: str) -> int:
+    """Position of signal ``name`` (either spelling) in ``names`` (python-control spelling)."""
+    key = control_name(name)
+    try:
+        return list(names).index(key)
+    except ValueError:
+        raise ValueError(f"unknown signal {name!r}: the model has {', '.join(names)}") from None
+
+
+INPUT_SIGNALS = ("building.y_roof", "actuator.F", "actuator.M")
+"""The linear model's inputs in the CSV/FMU spelling: roof sway [m], actuator force [N] and moment [N.m]."""
+OUTPUT_SIGNALS = ("rope.y_mid", "car.y", "car.theta", "car.a_y", "shoe.F_UL", "shoe.F_UR", "shoe.F_LL", "shoe.F_LR",
+                  "rope.F_car")
+"""The linear model's outputs in the CSV/FMU spelling (deviations from the preloaded static equilibrium)."""
+INPUT_UNITS = ("m", "N", "N.m")
+OUTPUT_UNITS = ("m", "m", "rad", "m/s2", "N", "N", "N", "N", "N")
+INPUT_NAMES = tuple(control_name(s) for s in INPUT_SIGNALS)
+"""The inputs as python-control names them: building_y_roof, actuator_F, actuator_M."""
+OUTPUT_NAMES = tuple(control_name(s) for s in OUTPUT_SIGNALS)
+"""The outputs as python-control names them: rope_y_mid, car_y, car_theta, car_a_y, shoe_F_UL ..., rope_F_car."""
 
 
 @njit(cache=True)
@@ -111,7 +138,7 @@ class LinearModel:
 
     States: X (rope nodes [m], car y [m], theta [rad], rail modal coordinates
     [m sqrt(kg)]) then W = X' - G u (their rates, [m/s] ...). Inputs
-    :data:`INPUT_NAMES`, outputs :data:`OUTPUT_NAMES`. ``info`` holds the
+    :data:`INPUT_NAMES`, outputs :data:`OUTPUT_NAMES` (python-control spelling). ``info`` holds the
     operating point and the size of the omitted roof-velocity feedthrough.
     """
 
@@ -125,31 +152,53 @@ class LinearModel:
     info: dict
 
     def to_statespace(self, name: str = "elevator"):
-        """The model as a :class:`control.StateSpace` with named states, inputs and outputs.
+        """The model as a :class:`control.StateSpace` named ``name``, with named states, inputs and outputs.
 
-        The signals keep this project's dotted names (``building.y_roof``,
-        ``car.a_y``, ...). python-control reserves '.' for ``system.signal``
-        references in ``interconnect`` and refuses it in names given to the
-        constructor, so the labels are set on the built system; to interconnect,
-        rename them first (e.g. ``sys.input_labels = [n.replace('.', '_') for n in sys.input_labels]``).
+        Signal names are the CSV/FMU names in python-control's spelling (:func:`control_name`:
+        ``building_y_roof``, ``car_a_y``, ...), so the system indexes by name
+        (``sys[['rope_y_mid'], ['building_y_roof']]``) and interconnects (``elevator.car_a_y``).
         """
         import control
 
-        ss = control.StateSpace(self.A, self.B, self.C, self.D, states=self.state_names, name=name)
-        ss.input_index = {label: i for i, label in enumerate(self.input_names)}
-        ss.output_index = {label: i for i, label in enumerate(self.output_names)}
-        return ss
+        return control.StateSpace(self.A, self.B, self.C, self.D, inputs=self.input_names, outputs=self.output_names,
+                                  states=self.state_names, name=name)
+
+    def _export(self) -> dict:
+        """The arrays, names (both spellings), units and operating point that the .npz and .mat files hold."""
+        signal = {control_name(s): s for s in INPUT_SIGNALS + OUTPUT_SIGNALS}
+        units = dict(zip(INPUT_NAMES + OUTPUT_NAMES, INPUT_UNITS + OUTPUT_UNITS))
+        return {"A": self.A, "B": self.B, "C": self.C, "D": self.D, "states": np.array(self.state_names),
+                "inputs": np.array(self.input_names), "outputs": np.array(self.output_names),
+                "input_signals": np.array([signal[n] for n in self.input_names]),
+                "output_signals": np.array([signal[n] for n in self.output_names]),
+                "input_units": np.array([units[n] for n in self.input_names]),
+                "output_units": np.array([units[n] for n in self.output_names]),
+                "l": float(self.info["l"]), "v": float(self.info["v"]), "a": float(self.info["a"])}
 
     def save_npz(self, path) -> None:
-        """Write A, B, C, D and the signal names to ``path`` (.npz, no pickle needed to read it)."""
-        np.savez(path, A=self.A, B=self.B, C=self.C, D=self.D, states=np.array(self.state_names),
-                 inputs=np.array(self.input_names), outputs=np.array(self.output_names))
+        """Write the model to ``path`` (.npz, readable without pickle).
+
+        Keys: A, B, C, D; ``states``, ``inputs``, ``outputs`` (python-control names);
+        ``input_signals``, ``output_signals`` (the CSV/FMU names); ``input_units``, ``output_units``;
+        and the operating point ``l`` [m], ``v`` [m/s], ``a`` [m/s2].
+        """
+        np.savez(path, **self._export())
+
+    def save_mat(self, path) -> None:
+        """Write the same content as :meth:`save_npz` to a MATLAB .mat file (names as cell arrays of char)."""
+        from scipy.io import savemat
+
+        data = self._export()
+        for key, value in data.items():
+            if isinstance(value, np.ndarray) and value.dtype.kind == "U":
+                data[key] = np.array(list(value), dtype=object).reshape(-1, 1)  # a column cell array in MATLAB
+        savemat(path, data, oned_as="column")
 
 
 def _state_names(model: system.Model) -> list[str]:
     N, nm = model.n_seg, model.n_modes
-    pos = ([f"rope.q{i}" for i in range(1, N)] + ["car.y", "car.theta"]
-           + [f"rail_L.eta{n}" for n in range(nm)] + [f"rail_R.eta{n}" for n in range(nm)])
+    pos = ([f"rope_q{i}" for i in range(1, N)] + ["car_y", "car_theta"]
+           + [f"rail_L_eta{n}" for n in range(nm)] + [f"rail_R_eta{n}" for n in range(nm)])
     return pos + [f"{p}_dot" for p in pos]
 
 
@@ -227,11 +276,12 @@ def linear_model(params: Parameters, l: float, v: float = 0.0, a: float = 0.0, e
 def linearize(params: Parameters, l: float, v: float = 0.0, a: float = 0.0):
     """The coupled system frozen at rope length ``l`` [m] (speed ``v`` [m/s], acceleration ``a`` [m/s2]).
 
-    Returns a :class:`control.StateSpace` with inputs ``building.y_roof`` [m],
-    ``actuator.F`` [N], ``actuator.M`` [N.m] and outputs ``rope.y_mid`` [m],
-    ``car.y`` [m], ``car.theta`` [rad], ``car.a_y`` [m/s2], ``shoe.F_UL`` ...
-    ``shoe.F_LR`` [N] (deviations from the preload equilibrium), ``rope.F_car`` [N].
-    States are named (``rope.q1`` ..., ``car.y``, ``car.theta``, ``rail_L.eta0`` ..., and ``*_dot``).
+    Returns a :class:`control.StateSpace` named ``elevator`` with inputs ``building_y_roof`` [m],
+    ``actuator_F`` [N], ``actuator_M`` [N.m] and outputs ``rope_y_mid`` [m],
+    ``car_y`` [m], ``car_theta`` [rad], ``car_a_y`` [m/s2], ``shoe_F_UL`` ...
+    ``shoe_F_LR`` [N] (deviations from the preload equilibrium), ``rope_F_car`` [N]: the CSV/FMU
+    names with '.' -> '_' (:func:`control_name`). States are named (``rope_q1`` ..., ``car_y``,
+    ``car_theta``, ``rail_L_eta0`` ..., and ``*_dot``).
     """
     return linear_model(params, l, v, a).to_statespace(name="elevator")
 

@@ -125,8 +125,8 @@ def response_map(per: list[PositionModes], freqs_hz, output: str, input_name: st
 
     Units: output unit per input unit (m/m for rope.y_mid, (m/s2)/m for car.a_y).
     """
-    o = linear.OUTPUT_NAMES.index(output)
-    i = linear.INPUT_NAMES.index(input_name)
+    o = linear.signal_index(linear.OUTPUT_NAMES, output)
+    i = linear.signal_index(linear.INPUT_NAMES, input_name)
     s = 2j * np.pi * np.asarray(freqs_hz, dtype=float)
     out = np.empty((len(per), s.size))
     for p, pm in enumerate(per):
