@@ -6,10 +6,11 @@
    :mod:`elevator_sway.fmu.model_description`.
 3. A C shim goes in front of the Linux binary (libpython for C/C++ hosts, fmi2Error on failure):
    :mod:`elevator_sway.fmu.shim`.
-4. ``build/ssp/ElevatorInBuilding.ssp`` connects the three FMUs, with a parameter set per experiment:
-   :mod:`elevator_sway.fmu.ssp`.
+4. The SSPs connect the three FMUs, one experiment each (:mod:`elevator_sway.fmu.ssp`):
+   ``build/ssp/ElevatorInBuilding.ssp`` is the default experiment, stationary-bottom, and
+   ``build/ssp/<experiment>.ssp`` each named experiment.
 
-Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/ElevatorInBuilding.ssp``; prints what it built.
+Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/*.ssp``; prints what it built.
 """
 from __future__ import annotations
 
@@ -80,7 +81,7 @@ def build_one(name: str, out: Path) -> Path:
     with zipfile.ZipFile(target) as z:
         original = z.read(f"binaries/linux64/{name}.so")
     replace = wrap_binary(name, original, failed_vr)
-    complete_fmu(target, slave.specs, replace=replace)
+    complete_fmu(target, slave.specs, replace=replace, starts=dict(slave.values.items()))
     return target
 
 
@@ -89,15 +90,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(ROOT / "build"), help="output folder (default build/)")
     args = parser.parse_args(argv)
     out = Path(args.out)
-    from elevator_sway.fmu.ssp import write_ssp
+    from elevator_sway.fmu.ssp import write_ssps
 
     t0 = time.perf_counter()
     fmus = {}
     for name in FMUS:
         fmus[name] = build_one(name, out / "fmu")
         print(f"built {fmus[name]} ({fmus[name].stat().st_size / 1e3:.0f} kB)")
-    ssp = write_ssp(out / "ssp" / "ElevatorInBuilding.ssp", fmus)
-    print(f"built {ssp} ({ssp.stat().st_size / 1e3:.0f} kB) in {time.perf_counter() - t0:.1f} s")
+    ssps = write_ssps(out / "ssp", fmus)
+    print(f"built {ssps[0]} ({ssps[0].stat().st_size / 1e3:.0f} kB, the default experiment) and "
+          f"{len(ssps) - 1} SSPs of the named experiments beside it in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

@@ -4,7 +4,8 @@ A thin adapter over :class:`elevator_sway.fmu.components.BuildingComponent`: eit
 (excitation = 1), or the building's fundamental mode (excitation = 2) as a damped oscillator driven by a
 ground acceleration ``ground.a`` (an accelerogram) and a modal wind force ``wind.F``. All parameters but the
 excitation are tunable: a change between communication points continues the sway (a new period keeps the sine's
-phase; see :meth:`BuildingComponent.continued`).
+phase; see :meth:`BuildingComponent.continued`). Its start values are the default experiment's sway: the paper's
+sine with the default Parameters' T1 and A_roof from t = 0.
 """
 import elevator_sway_fmu_boot
 
@@ -14,6 +15,7 @@ from pythonfmu import DefaultExperiment  # noqa: E402
 
 from elevator_sway.fmu.components import CUBIC_PARTICIPATION, BuildingComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
+from elevator_sway.parameters import Parameters  # noqa: E402
 
 EXCITATIONS = {1: "sine", 2: "modal"}
 TUNABLE = ("T1", "A_roof", "t_start", "zeta", "participation", "modal_mass")  # in BuildingComponent's order
@@ -32,9 +34,10 @@ class BuildingSway(SafeSlave):
         super().__init__(**kwargs)
         self.declare("excitation", "parameter", 1, "1", "1 = the paper's sine, 2 = fundamental-mode model driven by "
                      "ground.a and wind.F", 1, 2, kind=int)
-        self.declare("T1", "parameter", 4.0, "s", "fundamental period of the building (tunable: a change keeps the "
+        p = Parameters()  # the default experiment's sine
+        self.declare("T1", "parameter", p.T1, "s", "fundamental period of the building (tunable: a change keeps the "
                      "sine's phase)", 0.2, 30.0, tunable=True)
-        self.declare("A_roof", "parameter", 0.1, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0,
+        self.declare("A_roof", "parameter", p.A_roof, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0,
                      tunable=True)
         self.declare("t_start", "parameter", 0.0, "s", "the sine starts at this time (zero before)", 0.0, 1e9,
                      tunable=True)

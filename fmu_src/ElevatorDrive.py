@@ -1,7 +1,9 @@
 """ElevatorDrive FMU: the seven-stage run of the car (MODEL.md §8).
 
 A thin adapter over :class:`elevator_sway.fmu.components.DriveComponent` (:class:`elevator_sway.profile.Profile`):
-the rope length l, speed v = dl/dt (> 0 going down), acceleration a and jerk.
+the rope length l, speed v = dl/dt (> 0 going down), acceleration a and jerk. Its start values are the default
+experiment, stationary-bottom: the car parked at the bottom landing (parked = true, l_start = the rope length
+there for the default Parameters). With parked = false the run parameters' start values are up-5's run.
 """
 import elevator_sway_fmu_boot
 
@@ -9,6 +11,7 @@ elevator_sway_fmu_boot.prepare()
 
 from pythonfmu import DefaultExperiment  # noqa: E402
 
+from elevator_sway.experiments import ExperimentSettings  # noqa: E402
 from elevator_sway.fmu.components import DriveComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
@@ -27,17 +30,19 @@ class ElevatorDrive(SafeSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        p = Parameters()
-        self.declare("l_start", "parameter", p.rope_length_at_landing(1), "m", "rope length at the start "
-                     "(167.4 m = bottom landing)", 0.0, 2000.0, lo_open=True)
-        self.declare("l_total", "parameter", 150.0, "m", "travel distance", 0.0, 2000.0, lo_open=True)
-        self.declare("t_total", "parameter", 36.0, "s", "run time", 0.0, 1e4, lo_open=True)
-        self.declare("v_max", "parameter", 5.0, "m/s", "top speed", 0.0, 20.0, lo_open=True)
-        self.declare("a_max", "parameter", 1.0, "m/s2", "top acceleration", 0.0, A_MAX_LIMIT, lo_open=True)
-        self.declare("direction", "parameter", 1, "1", "1 = up (the rope shortens), -1 = down", -1, 1, kind=int)
-        self.declare("t_start", "parameter", 5.0, "s", "time at which the car starts", 0.0, 1e9)
-        self.declare("parked", "parameter", False, "1", "true: the car stands at l_start (the run parameters are "
-                     "ignored)", kind=bool)
+        p, run = Parameters(), ExperimentSettings()  # the run's start values: up-5's (Table 2 case 5, up)
+        l_bottom = p.rope_length_at_landing(1)
+        self.declare("l_start", "parameter", l_bottom, "m", f"rope length at the start ({l_bottom:g} m = bottom "
+                     "landing of the default building)", 0.0, 2000.0, lo_open=True)
+        self.declare("l_total", "parameter", run.l_total, "m", "travel distance", 0.0, 2000.0, lo_open=True)
+        self.declare("t_total", "parameter", run.t_total, "s", "run time", 0.0, 1e4, lo_open=True)
+        self.declare("v_max", "parameter", run.v_max, "m/s", "top speed", 0.0, 20.0, lo_open=True)
+        self.declare("a_max", "parameter", run.a_max, "m/s2", "top acceleration", 0.0, A_MAX_LIMIT, lo_open=True)
+        self.declare("direction", "parameter", 1 if run.direction == "up" else -1, "1",
+                     "1 = up (the rope shortens), -1 = down", -1, 1, kind=int)
+        self.declare("t_start", "parameter", run.t_rest, "s", "time at which the car starts", 0.0, 1e9)
+        self.declare("parked", "parameter", True, "1", "true (the default experiment, stationary-bottom): the car "
+                     "stands at l_start and the run parameters are ignored; false: the run", kind=bool)
         self.declare("l", "output", 0.0, "m", "rope length from the sheave to the car")
         self.declare("v", "output", 0.0, "m/s", "car speed dl/dt, > 0 going down")
         self.declare("a", "output", 0.0, "m/s2", "car acceleration dv/dt")

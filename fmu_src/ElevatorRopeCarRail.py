@@ -3,7 +3,9 @@
 A thin adapter: every equation lives in ``elevator_sway`` (shipped in the FMU's resources); the component is
 :class:`elevator_sway.fmu.components.ElevatorComponent`. Inputs: the roof sway (building.y_roof,
 building.v_roof), the car's motion (drive.l, drive.v, drive.a) and an active guide force and moment
-(actuator.F, actuator.M). Left at their start values, the inputs park the car at the bottom landing.
+(actuator.F, actuator.M). Left unset, the inputs are the default experiment, stationary-bottom, for the parameters
+set: no sway, no force, and the car parked at the bottom landing (drive.l follows the parameters that place the
+landings: H, h_T, h_B, storey_height, n_landings; its declared start is that length for the defaults).
 
 Parameters are tunable between communication points (a change acts from the next step on and the run continues
 from its state: a new N re-samples the rope, a new rail or mode count projects the rails' motion onto the new
@@ -26,6 +28,7 @@ from elevator_sway.system import INPUTS  # noqa: E402
 
 _DEFAULTS = Parameters()
 _COLUMN = {c: i for i, c in enumerate(COLUMNS)}
+_HOISTWAY = ("H", "h_T", "h_B", "storey_height", "n_landings")  # the parameters that place the landings
 _INPUTS = {  # name: (start, unit, description[, min, max])
     "building.y_roof": (0.0, "m", "roof sway displacement Y (the sheave moves psi(H) Y, bracket j psi(z_j) Y); "
                         "beyond 10 m no building sways", -10.0, 10.0),
@@ -33,7 +36,9 @@ _INPUTS = {  # name: (start, unit, description[, min, max])
                         -50.0, 50.0),
     "drive.l": (_DEFAULTS.rope_length_at_landing(1), "m",
                 "rope length from the sheave to the car hitch; must lie in the hoistway "
-                "[rope_length_min, rope_length_max] of the parameters (5.4 ... 167.4 m by default)"),
+                "[rope_length_min, rope_length_max] of the parameters (5.4 ... 167.4 m by default). Not set, it is "
+                "the rope length at the bottom landing for the parameters set (H - z_c(1) - h_T; the start value "
+                "is that for the defaults)"),
     "drive.v": (0.0, "m/s", "car speed dl/dt, > 0 going down (carries drive.l forward within a step)"),
     "drive.a": (0.0, "m/s2", "car acceleration dv/dt, |a| < g (carries drive.l and drive.v forward)"),
     "actuator.F": (0.0, "N", "active guide force on the car at its centre, +y (held over a step)"),
@@ -98,7 +103,18 @@ class ElevatorRopeCarRail(SafeSlave):
 
     def initialise(self) -> None:
         params = Parameters(**self.parameter_values())
-        self._adopt(ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time))
+        if "drive.l" not in self.host_set and "drive.l" not in self.start_values:
+            self.values["drive.l"] = params.rope_length_at_landing(1)  # parked at the bottom of this hoistway
+        try:
+            component = ElevatorComponent(params, [self.values[n] for n in INPUTS], t0=self.time)
+        except ValueError as e:  # (InputError, or the component's own check of the start)
+            if not str(e).startswith("drive.l "):
+                raise
+            moved = [f"{n} = {getattr(params, n):g}" for n in _HOISTWAY if getattr(params, n) != getattr(_DEFAULTS, n)]
+            raise type(e)(f"{e}; {' and '.join(moved) or 'the parameters'} place the landings there: set drive.l "
+                             f"(or the drive's l_start) inside, e.g. {params.rope_length_at_landing(1):.6g} m at the "
+                             "bottom landing") from None
+        self._adopt(component)
 
     def retune(self) -> None:
         """Tunable parameters changed: continue the state with the new parameters (ElevatorComponent.continued)."""

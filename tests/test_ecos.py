@@ -7,25 +7,9 @@ import zipfile
 import numpy as np
 import pytest
 
-from elevator_sway.experiments import experiment_names
 from elevator_sway.fmu.master import cosimulate
-from elevator_sway.fmu.ssp import experiment_parameters, read_parameter_set
 
 pytest.importorskip("ecospy")
-
-
-def test_ssp_has_the_system_and_a_parameter_set_per_experiment(built):
-    ssp = built / "ssp" / "ElevatorInBuilding.ssp"
-    with zipfile.ZipFile(ssp) as z:
-        names = set(z.namelist())
-        assert {"SystemStructure.ssd", "resources/ElevatorRopeCarRail.fmu", "resources/BuildingSway.fmu",
-                "resources/ElevatorDrive.fmu"} <= names
-        for exp in experiment_names():
-            want = experiment_parameters(exp)
-            for comp in ("elevator", "building", "drive"):
-                set_name, values = read_parameter_set(z.read(f"ssv/{comp}/{exp}.ssv"), exp)
-                assert set_name == exp
-                assert values == pytest.approx(want[comp])
 
 
 @pytest.mark.parametrize("name", ["stationary-middle", "up-5"])
@@ -34,7 +18,7 @@ def test_ecos_runs_the_ssp_like_the_fmpy_master(built, tmp_path, name):
 
     duration = 3.0 if name.startswith("stationary") else 8.0  # up-5 starts moving at t = 5 s
     log: list[str] = []
-    out = run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", name, duration, 0.01, tmp_path, log=log)
+    out = run_ecos(built / "ssp" / f"{name}.ssp", name, duration, 0.01, tmp_path, log=log)
     # the FMUs' compiled fast path runs in the C++ host too (each logs when the shim armed it)
     armed = {fmu for fmu in ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive")
              for line in log if f"{fmu}.fmu" in line and "compiled fast path armed" in line}
@@ -99,4 +83,4 @@ def test_ecos_exits_cleanly_run_after_run(built, tmp_path):
     from elevator_sway.fmu.ecos import run_ecos
 
     for k in range(100):
-        run_ecos(built / "ssp" / "ElevatorInBuilding.ssp", "stationary-middle", 1.0, 0.01, workdir=tmp_path / str(k))
+        run_ecos(built / "ssp" / "stationary-middle.ssp", "stationary-middle", 1.0, 0.01, workdir=tmp_path / str(k))

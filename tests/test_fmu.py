@@ -143,7 +143,8 @@ def test_cosimulation_matches_the_monolithic_run(fmu_dir, name):
 
 def test_drive_fmu_is_the_profile(fmu_dir):
     with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "drive") as d:
-        d.initialise(0.0, {"direction": -1, "l_start": 17.4, "v_max": 4.0, "t_total": 42.0, "t_start": 1.0})
+        d.initialise(0.0, {"parked": False, "direction": -1, "l_start": 17.4, "v_max": 4.0, "t_total": 42.0,
+                           "t_start": 1.0})
         read = d.reader(("l", "v", "a", "jerk"))
         prof = es.Profile(17.4, 150.0, 42.0, 4.0, 1.0, "down", 1.0)
         for k in range(4500):

@@ -59,11 +59,14 @@ def _fmt(x: float) -> str:
     return repr(float(x))
 
 
-def complete_model_description(xml: bytes, specs: Mapping[str, object], flags: Mapping[str, bool] | None = None) -> bytes:
+def complete_model_description(xml: bytes, specs: Mapping[str, object], flags: Mapping[str, bool] | None = None,
+                               starts: Mapping[str, object] | None = None) -> bytes:
     """Return the completed modelDescription.xml.
 
     ``specs`` maps variable names to objects with ``unit``, ``min``, ``max`` and ``description``
-    (:class:`elevator_sway.fmu.slave.VariableSpec`); every variable in the XML must have one.
+    (:class:`elevator_sway.fmu.slave.VariableSpec`); every variable in the XML must have one. ``starts``: the
+    variables' start values; a Real's start attribute is rewritten with all its digits (pythonfmu writes 16
+    significant digits, which can move a value by one unit in the last place).
     """
     root = ET.fromstring(xml)
     cosim = root.find("CoSimulation")
@@ -79,6 +82,8 @@ def complete_model_description(xml: bytes, specs: Mapping[str, object], flags: M
         if spec.description and not sv.get("description"):
             sv.set("description", spec.description)
         typ = sv[0]
+        if typ.tag == "Real" and starts is not None and name in starts and typ.get("start") is not None:
+            typ.set("start", _fmt(starts[name]))
         if typ.tag == "Real":
             unit = spec.unit or "1"
             base_units(unit)  # refuse unknown units at build time
@@ -121,8 +126,9 @@ def complete_model_description(xml: bytes, specs: Mapping[str, object], flags: M
 
 
 def complete_fmu(path: str | os.PathLike, specs: Mapping[str, object], flags: Mapping[str, bool] | None = None,
-                 replace: Mapping[str, bytes] | None = None) -> Path:
-    """Rewrite the FMU at ``path`` with a completed modelDescription.xml (and entries in ``replace``)."""
+                 replace: Mapping[str, bytes] | None = None, starts: Mapping[str, object] | None = None) -> Path:
+    """Rewrite the FMU at ``path`` with a completed modelDescription.xml (and entries in ``replace``; ``starts``
+    as in :func:`complete_model_description`)."""
     path = Path(path)
     replace = dict(replace or {})
     with zipfile.ZipFile(path) as zin:
@@ -134,7 +140,7 @@ def complete_fmu(path: str | os.PathLike, specs: Mapping[str, object], flags: Ma
             for info, data in entries:
                 name = info.filename.replace("\\", "/")
                 if name == "modelDescription.xml":
-                    data = complete_model_description(data, specs, flags)
+                    data = complete_model_description(data, specs, flags, starts)
                 data = replace.pop(name, data)
                 zout.writestr(name, data)
             for name, data in replace.items():

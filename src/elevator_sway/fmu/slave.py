@@ -19,6 +19,10 @@ What it adds to :class:`pythonfmu.Fmi2Slave`:
   inputs and outputs to the component's arrays with :meth:`SafeSlave.bind`; after initialisation (and after every
   step or state restore taken in Python) the slave publishes them to the C shim, which then runs fmi2DoStep,
   fmi2GetReal and fmi2SetReal of those variables without Python (:mod:`elevator_sway.fmu.fastpath`).
+- **Start values of an experiment's own copy.** ``resources/start_values.json`` (:data:`START_VALUES`), if
+  present, replaces declared start values: the per-experiment SSPs ship such copies, so that a host that sets
+  nothing runs that experiment. :attr:`SafeSlave.host_set` records which inputs the host set (a subclass may
+  derive the start of an input it did not set from the parameters).
 - **The whole state saves and restores.** ``fmi2GetFMUstate``/``fmi2SetFMUstate`` copy every value and the
   component's arrays; serialisation uses numpy's npz with ``allow_pickle=False`` and a JSON header (no pickle).
 """
@@ -30,6 +34,7 @@ import math
 import traceback
 from collections.abc import Iterator, MutableMapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -38,12 +43,30 @@ from pythonfmu.enums import Fmi2Status
 
 from .fastpath import HI_OPEN, LO_OPEN, SETTABLE, ShimLink
 
-__all__ = ["SafeSlave", "VariableSpec", "VariableStore", "FAILED_FLAG", "PYTHON_STEPS"]
+__all__ = ["SafeSlave", "VariableSpec", "VariableStore", "FAILED_FLAG", "PYTHON_STEPS", "START_VALUES",
+           "read_start_values"]
 
 FAILED_FLAG = "fmu.failed"
 """Name of the local Boolean that is true while the instance is in error (read by the C shim)."""
 PYTHON_STEPS = "fmu.python_steps"
 """Name of the local Integer that counts the communication steps taken in Python (not on the fast path)."""
+START_VALUES = "start_values.json"
+"""A file in an FMU's resources that replaces declared start values: {variable: value} (JSON). An experiment's
+own copy of an FMU carries the experiment's values there (and in its modelDescription.xml), so that a host that
+sets nothing runs that experiment (:func:`elevator_sway.fmu.ssp.write_experiment_ssp`)."""
+
+
+def read_start_values(resources: str | None) -> dict[str, Any]:
+    """The start values shipped in ``resources/start_values.json`` ({} without the file or the folder)."""
+    if not resources:
+        return {}
+    path = Path(resources) / START_VALUES
+    if not path.is_file():
+        return {}
+    values = json.loads(path.read_text(encoding="utf-8"))
+    if not isinstance(values, dict):
+        raise ValueError(f"{path}: expected a JSON object of start values")
+    return values
 
 
 @dataclass(frozen=True)
@@ -145,10 +168,16 @@ class SafeSlave(Fmi2Slave):
         self._shim = ShimLink(self.resources, type(self).__name__)
         self._fast_logged = False
         self.retune_pending = False  # a tunable parameter changed since the last step
+        self._parameter_array: np.ndarray | None = None  # the Real parameters' values once bound
         self._rebuild_pending = False  # a fixed parameter changed in initialisation mode after a state restore
         self.terminated = False
         self.start_time = 0.0  # [s], of fmi2SetupExperiment
         self.stop_time: float | None = None  # [s], of fmi2SetupExperiment (None: not defined)
+        try:  # this copy's own start values, by name (a bad file fails initialisation, naming it)
+            self.start_values, self._start_values_error = read_start_values(self.resources), None
+        except (OSError, ValueError) as e:
+            self.start_values, self._start_values_error = {}, f"{START_VALUES}: {e}"
+        self.host_set: set[str] = set()  # the inputs the host has set (or a restored state brought)
         self.declare(FAILED_FLAG, "local", False, "1", "true while the instance is in error (after a logged "
                      "fmi2Error; fmi2Reset clears it)", kind=bool)
         self.declare(PYTHON_STEPS, "local", 0, "1", "communication steps taken in Python since initialisation; the "
@@ -164,7 +193,7 @@ class SafeSlave(Fmi2Slave):
         local; SI ``unit``."""
         spec = VariableSpec(name, kind, causality, unit, description, lo, hi, lo_open, hi_open, tunable)
         self.specs[name] = spec
-        self.values[name] = kind(start)
+        self.values[name] = kind(self.start_values.get(name, start))
         cls = {float: Real, int: Integer, bool: Boolean}[kind]
         args: dict[str, Any] = {"description": description, "getter": lambda n=name: self.values[n]}
         if causality == "parameter":
@@ -225,6 +254,12 @@ class SafeSlave(Fmi2Slave):
         if (not self._shim.active or step is None or not self.initialised or self.error is not None
                 or self.in_initialization or self.retune_pending):
             return
+        if self._parameter_array is None:  # the Real parameters, readable on the fast path too (a master that
+            # records every variable reads them every step); setting one still goes to Python
+            names = [n for n, spec in self.specs.items() if spec.causality == "parameter" and spec.kind is float]
+            self._parameter_array = np.array([self.values[n] for n in names], dtype=np.float64)
+            for i, n in enumerate(names):
+                self.values.bind(n, self._parameter_array, i)
         variables = []
         for name, (array, index) in self.values.bound().items():
             spec = self.specs[name]
@@ -272,6 +307,8 @@ class SafeSlave(Fmi2Slave):
                 self.retune_pending = True  # applied by the next step (the shim sends that step through Python)
             else:  # in initialisation mode after a state restore: exitInitializationMode rebuilds
                 self._rebuild_pending = True
+        if spec.causality == "input":
+            self.host_set.add(name)
         self.values[name] = value
 
     # ---- FMI callbacks -------------------------------------------------------------------------------------
@@ -281,6 +318,8 @@ class SafeSlave(Fmi2Slave):
 
     def enter_initialization_mode(self) -> None:
         self.in_initialization = True
+        if self._start_values_error:
+            self.fail(f"the FMU's start values cannot be read: {self._start_values_error}")
 
     def exit_initialization_mode(self) -> None:
         self.in_initialization = False
@@ -441,6 +480,7 @@ class SafeSlave(Fmi2Slave):
                 raise ValueError(f"the state was saved by a {model} FMU with other variables: it cannot restore a "
                                  f"{type(self).__name__}")
             self.values.update(meta["values"])
+            self.host_set.update(n for n, s in self.specs.items() if s.causality == "input")
             self.error = meta["error"]
             self.retune_pending = self._rebuild_pending = False
             self.initialised = bool(meta["initialised"])

@@ -1,14 +1,23 @@
-"""The SSP 1.0 package ``ElevatorInBuilding.ssp``: the three FMUs, their connections, a parameter set per experiment.
+"""The SSP 1.0 packages: the three FMUs and their connections, one named experiment per package.
 
-:func:`write_ssp` writes ``SystemStructure.ssd`` (components, connectors, connections), ``resources/*.fmu``
-and one ``ssv/<experiment>.ssv`` per named experiment, bound to every component, so that a master such as
-Ecos runs an experiment with ``--parameterSet <experiment>``. :func:`experiment_parameters` gives the FMU
-parameter values of a named experiment (also used by the fmpy master), :func:`read_parameter_set` reads an
-.ssv file safely (no entity expansion, no external references; malformed content is refused with the line
-and the element named). Element prefixes are spelled ssd:/ssc:/ssv: literally, as Ecos's reader expects.
+An SSP means one thing in every reading (:data:`SSP_RULE`). Tools read several ParameterBindings on a component
+differently (Ecos applies the set named by ``--parameterSet`` and none without it; libcosim applies each
+component's first binding; others apply all in order, or ignore them), so every SSP written here holds one
+experiment: one binding per component, the set named after the experiment, and FMUs whose start values are that
+experiment's (:func:`with_start_values`). ``build/ssp/ElevatorInBuilding.ssp`` is the default experiment,
+stationary-bottom (the FMUs' own start values); ``build/ssp/<experiment>.ssp`` is each named experiment
+(:func:`write_ssps`).
+
+:func:`experiment_parameters` gives the FMU parameter values of a named experiment (also used by the fmpy
+master); :func:`read_parameter_set` reads an .ssv file safely (no entity expansion, no external references;
+malformed content is refused with the line and the element named); :func:`check_parameter_set` and
+:func:`check_library_version` are the checks every runner makes before it runs an SSP. Element prefixes are
+spelled ssd:/ssc:/ssv: literally, as Ecos's reader expects.
 """
 from __future__ import annotations
 
+import hashlib
+import io
 import math
 import os
 import tempfile
@@ -20,7 +29,13 @@ from ..experiments import ParkedDrive, experiment, experiment_names
 from ..parameters import Parameters
 from ..profile import Profile
 
-__all__ = ["CONNECTIONS", "experiment_parameters", "write_ssp", "read_parameter_set", "SSPError"]
+__all__ = ["CONNECTIONS", "DEFAULT_EXPERIMENT", "MAIN_SSP", "SSP_RULE", "experiment_parameters", "write_ssp",
+           "write_ssps", "with_start_values", "read_parameter_set", "parameter_set_names", "check_parameter_set",
+           "check_library_version", "installed_library_fingerprint", "fmu_library_fingerprint", "SSPError"]
+
+DEFAULT_EXPERIMENT = "stationary-bottom"
+"""The default experiment: the FMUs' start values, and the one experiment of ``ElevatorInBuilding.ssp``."""
+MAIN_SSP = "ElevatorInBuilding.ssp"
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -89,14 +104,20 @@ def _parameter_set(name: str, values: dict) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def _ssd(fmu_vars: dict[str, dict[str, str]], sets: list[str], stop_time: float) -> bytes:
+SSP_RULE = ("One experiment per SSP, one ParameterBinding per component, the set named after the experiment; the "
+            "FMUs' start values are that experiment too, so a tool that applies every binding, only the first, the "
+            "one named, or none runs the same experiment. ElevatorInBuilding.ssp is the default experiment, "
+            "stationary-bottom; <experiment>.ssp beside it is that named experiment (Ecos: --parameterSet "
+            "<experiment> or none).")
+"""The rule every SSP of :func:`write_ssp` follows (written into the SSD's System description)."""
+
+
+def _ssd(fmu_vars: dict[str, dict[str, str]], name: str, stop_time: float) -> bytes:
     ssd, ssc = NS["ssd"], NS["ssc"]
     root = ET.Element(f"{{{ssd}}}SystemStructureDescription", name="ElevatorInBuilding", version="1.0")
     system = ET.SubElement(root, f"{{{ssd}}}System", name="ElevatorInBuilding",
-                           description="elevator-sway: building sway and car drive into the rope-car-shoe-rail model. "
-                           "Each component's ParameterBindings are alternatives, one per named experiment: select one "
-                           f"by its name (Ecos: --parameterSet NAME). A tool that applies all of them in order ends "
-                           f"with the last, {sets[-1]}, the default experiment.")
+                           description=f"elevator-sway: building sway and car drive into the rope-car-shoe-rail "
+                           f"model; experiment {name}. {SSP_RULE}")
     elements = ET.SubElement(system, f"{{{ssd}}}Elements")
     for comp, model in COMPONENTS.items():
         c = ET.SubElement(elements, f"{{{ssd}}}Component", name=comp, source=f"resources/{model}.fmu",
@@ -106,8 +127,7 @@ def _ssd(fmu_vars: dict[str, dict[str, str]], sets: list[str], stop_time: float)
             cn = ET.SubElement(conns, f"{{{ssd}}}Connector", name=var, kind=kind)
             ET.SubElement(cn, f"{{{ssc}}}Real", unit=unit)
         bindings = ET.SubElement(c, f"{{{ssd}}}ParameterBindings")
-        for s in sets:
-            ET.SubElement(bindings, f"{{{ssd}}}ParameterBinding", source=f"ssv/{comp}/{s}.ssv")
+        ET.SubElement(bindings, f"{{{ssd}}}ParameterBinding", source=f"ssv/{comp}/{name}.ssv")
     connections = ET.SubElement(system, f"{{{ssd}}}Connections")
     for a, out, b, inp, _ in CONNECTIONS:
         ET.SubElement(connections, f"{{{ssd}}}Connection", startElement=a, startConnector=out, endElement=b,
@@ -117,45 +137,171 @@ def _ssd(fmu_vars: dict[str, dict[str, str]], sets: list[str], stop_time: float)
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiments: list[str] | None = None) -> Path:
-    """Write the SSP archive to ``path`` from the built FMUs {model name: path}; returns the path.
+def _start_text(kind: str, value) -> str:
+    if kind == "Boolean":
+        return "true" if value else "false"
+    return str(int(value)) if kind == "Integer" else repr(float(value))
 
-    ``experiments``: the parameter sets to include (default: every named experiment that the FMUs can run).
+
+def _start_value(kind: str, text: str):
+    if kind == "Boolean":
+        return text in ("true", "1")
+    return int(text) if kind == "Integer" else float(text)
+
+
+def with_start_values(fmu: Path, values: dict[str, float | int | bool], tag: str) -> bytes:
+    """The FMU at ``fmu`` as bytes, with the start values ``values`` where they differ from its own.
+
+    Unchanged if none differ. Otherwise the copy carries them in ``resources/start_values.json`` (read by the
+    FMU when it is instantiated, :data:`elevator_sway.fmu.slave.START_VALUES`) and in its modelDescription.xml,
+    with a GUID of its own (uuid5 of the original GUID and ``tag``).
+    """
+    import json
+    import uuid
+
+    with zipfile.ZipFile(fmu) as z:
+        entries = [(info.filename, z.read(info.filename)) for info in z.infolist()]
+    md = dict(entries)["modelDescription.xml"]
+    root = ET.fromstring(md)
+    changed = {}
+    for sv in root.iter("ScalarVariable"):
+        name = sv.get("name")
+        if name in values:
+            typ = sv[0]
+            text = _start_text(typ.tag, values[name])
+            if typ.get("start") is None or _start_value(typ.tag, typ.get("start")) != _start_value(typ.tag, text):
+                typ.set("start", text)
+                changed[name] = values[name]
+    unknown = set(values) - {sv.get("name") for sv in root.iter("ScalarVariable")}
+    if unknown:
+        raise ValueError(f"{fmu.name} has no variable(s) {sorted(unknown)}")
+    if not changed:
+        return fmu.read_bytes()
+    root.set("guid", "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"{root.get('guid')}/{tag}")) + "}")
+    ET.indent(root, space="  ")
+    entries = [(n, b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+                if n == "modelDescription.xml" else d) for n, d in entries]
+    entries.append(("resources/start_values.json", json.dumps(changed, indent=1, sort_keys=True).encode()))
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for n, d in entries:
+            z.writestr(n, d)
+    return buf.getvalue()
+
+
+def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT) -> Path:
+    """Write the SSP of one named experiment to ``path`` from the built FMUs {model name: path}; returns the path.
+
+    One ParameterBinding per component (``ssv/<component>/<experiment>.ssv``, the set named after the
+    experiment), and FMUs whose start values are the experiment's (:func:`with_start_values`): see
+    :data:`SSP_RULE`. Raises ValueError for an experiment the FMUs cannot run.
     """
     from fmpy import read_model_description
 
     path = Path(path)
-    names = experiments or experiment_names()
-    sets = {}
-    for name in names:
-        try:
-            sets[name] = experiment_parameters(name)
-        except ValueError:
-            continue
+    values = experiment_parameters(experiment_name)
     fmu_vars: dict[str, dict[str, tuple[str, str]]] = {}
     for comp, model in COMPONENTS.items():
         md = read_model_description(str(fmus[model]))
         fmu_vars[comp] = {v.name: (v.causality, v.unit or "1") for v in md.modelVariables
                           if v.causality in ("input", "output") and v.type == "Real"}
-    stop = max(experiment(n).duration for n in sets)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=path.parent)
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            # the default experiment (the first name) last: a tool that applies every binding runs it
-            order = list(sets)[1:] + list(sets)[:1]
-            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, order, stop))
-            for model, fmu in fmus.items():
-                z.write(fmu, f"resources/{model}.fmu")
-            for name, comps in sets.items():
-                for comp, values in comps.items():
-                    z.writestr(f"ssv/{comp}/{name}.ssv", _parameter_set(name, values))
+            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, experiment_name, experiment(experiment_name).duration))
+            for comp, model in COMPONENTS.items():
+                # an FMU is a deflated archive already: stored as it is
+                z.writestr(f"resources/{model}.fmu", with_start_values(Path(fmus[model]), values[comp],
+                                                                       experiment_name),
+                           compress_type=zipfile.ZIP_STORED)
+                z.writestr(f"ssv/{comp}/{experiment_name}.ssv", _parameter_set(experiment_name, values[comp]))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_ssps(folder: str | os.PathLike, fmus: dict[str, Path]) -> list[Path]:
+    """Write ``ElevatorInBuilding.ssp`` (the default experiment) and ``<experiment>.ssp`` for every named
+    experiment the FMUs can run into ``folder``; returns the paths, the main SSP first."""
+    folder = Path(folder)
+    paths = [write_ssp(folder / MAIN_SSP, fmus, DEFAULT_EXPERIMENT)]
+    for name in experiment_names():
+        try:
+            experiment_parameters(name)
+        except ValueError:  # pragma: no cover - every named experiment has an FMU equivalent today
+            continue
+        paths.append(write_ssp(folder / f"{name}.ssp", fmus, name))
+    return paths
+
+
+def parameter_set_names(ssp: str | os.PathLike) -> list[str]:
+    """The names of the parameter sets an SSP's components are bound to (in order, each once)."""
+    names: list[str] = []
+    with zipfile.ZipFile(ssp) as z:
+        root = ET.fromstring(z.read("SystemStructure.ssd"))
+        for binding in root.iter(f"{{{NS['ssd']}}}ParameterBinding"):
+            source = binding.get("source")
+            if source and source in z.namelist():
+                name, _ = read_parameter_set(z.read(source), source)
+                if name not in names:
+                    names.append(name)
+    return names
+
+
+def check_parameter_set(ssp: str | os.PathLike, name: str | None) -> str:
+    """The parameter set ``name`` of the SSP (None: its only one); raises SSPError listing the known names when
+    the SSP has no set of that name, and naming the SSP of that experiment if it is one."""
+    known = parameter_set_names(ssp)
+    if name is None:
+        if len(known) != 1:
+            raise SSPError(f"{ssp}: name one of its parameter sets: {', '.join(known) or 'none'}")
+        return known[0]
+    if name not in known:
+        hint = (f"; the SSP of experiment {name!r} is {Path(ssp).with_name(name + '.ssp')}"
+                if name in experiment_names() else f"; the named experiments are: {', '.join(experiment_names())}")
+        raise SSPError(f"{ssp} has no parameter set {name!r} (known: {', '.join(known) or 'none'}){hint}")
+    return name
+
+
+def library_fingerprint(files: dict[str, bytes]) -> str:
+    """The content hash of an elevator_sway package from {path relative to the package: bytes} (its .py files):
+    the hash the FMU boot compares (``fmu_src/elevator_sway_fmu_boot.py``)."""
+    digest = hashlib.sha256()
+    for rel in sorted(f for f in files if f.endswith(".py")):
+        digest.update(rel.encode())
+        digest.update(files[rel])
+    return digest.hexdigest()[:16]
+
+
+def installed_library_fingerprint() -> str:
+    """:func:`library_fingerprint` of the elevator_sway package this process imports."""
+    package = Path(__file__).resolve().parents[1]
+    return library_fingerprint({f.relative_to(package).as_posix(): f.read_bytes() for f in package.rglob("*.py")})
+
+
+def fmu_library_fingerprint(fmu: bytes | str | os.PathLike) -> str:
+    """:func:`library_fingerprint` of the elevator_sway package shipped in an FMU (a path or the archive bytes)."""
+    prefix = "resources/elevator_sway/"
+    with zipfile.ZipFile(io.BytesIO(fmu) if isinstance(fmu, bytes) else fmu) as z:
+        return library_fingerprint({n[len(prefix):]: z.read(n) for n in z.namelist()
+                                    if n.startswith(prefix) and "__pycache__" not in n})
+
+
+def check_library_version(ssp: str | os.PathLike) -> None:
+    """Raise SSPError if an FMU in the SSP ships another elevator_sway than the one installed (names the FMU,
+    both fingerprints and the cure)."""
+    here = installed_library_fingerprint()
+    with zipfile.ZipFile(ssp) as z:
+        for n in z.namelist():
+            if n.startswith("resources/") and n.endswith(".fmu"):
+                have = fmu_library_fingerprint(z.read(n))
+                if have != here:
+                    raise SSPError(f"{ssp}: {n} was built from another elevator_sway version ({have}; this one is "
+                                   f"{here}): rebuild the FMUs and SSPs with 'python build_fmu.py'")
 
 
 _MAX_SSV_BYTES = 1 << 20
