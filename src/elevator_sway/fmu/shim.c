@@ -299,12 +299,26 @@ FMI2_Export fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tol_def,
 REBUILDS(fmi2EnterInitializationMode, (fmi2Component c), (c))
 REBUILDS(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FWD(fmi2Terminate, (fmi2Component c), (c))
-READS(fmi2GetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
-READS(fmi2GetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
-READS(fmi2GetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
-REBUILDS(fmi2SetInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
-REBUILDS(fmi2SetBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
-REBUILDS(fmi2SetString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
+/* The typed getters and setters with no variables do nothing: a master may call them every step with n = 0, which
+ * in Python costs a round trip, and a setter would withdraw the fast path. */
+#define READS_N(NAME, T) \
+    FMI2_Export fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, T v[]) { \
+        static NAME##TYPE* f = NULL; if (!c) return fmi2Error; if (n == 0) return fmi2OK; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        Inst* in_ = (Inst*)c; int before_ = in_->failed; \
+        return read_check(c, f(in_->real, vr, n, v), before_); }
+#define REBUILDS_N(NAME, T) \
+    FMI2_Export fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, const T v[]) { \
+        static NAME##TYPE* f = NULL; if (!c) return fmi2Error; if (n == 0) return fmi2OK; \
+        ((Inst*)c)->armed = 0; \
+        if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
+        return failed_check(c, f(((Inst*)c)->real, vr, n, v)); }
+READS_N(fmi2GetInteger, fmi2Integer)
+READS_N(fmi2GetBoolean, fmi2Boolean)
+READS_N(fmi2GetString, fmi2String)
+REBUILDS_N(fmi2SetInteger, fmi2Integer)
+REBUILDS_N(fmi2SetBoolean, fmi2Boolean)
+REBUILDS_N(fmi2SetString, fmi2String)
 FMI2_Export fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state)
 {
     static fmi2GetFMUstateTYPE* f = NULL;
