@@ -343,4 +343,4 @@ def test_a_taller_building_cosimulates_like_the_monolithic_run(fmu_dir):
 def test_a_drive_that_would_end_at_a_negative_rope_length_is_refused_naming_it(fmu_dir):
     with pytest.raises(CosimError, match=r"l_start = 100 m .* runs from a rope length of 100 m to -50 m: it must stay > 0"):
         with FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d:
-            d.initialise(0.0, {"l_start": 100.0})
+            d.initialise(0.0, {"l_start": 100.0, "parked": False})
