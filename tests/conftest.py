@@ -1,13 +1,26 @@
-"""Shared fixtures: the FMUs, built once per test session from fmu_src/ by build_fmu.py."""
+"""Shared fixtures (the FMUs, built once per test session from fmu_src/ by build_fmu.py) and the hypothesis profiles.
+
+The default run is deterministic: hypothesis draws the same examples every time (``derandomize``: a seed from
+each test's source) and keeps no example database, so neither chance nor a database left by an earlier run
+decides whether a clone is green. Random exploration is a separate run of the ``fuzz`` tests:
+``HYPOTHESIS_PROFILE=explore python -m pytest -m fuzz`` (fresh random examples each run, failures replayed
+from ``.hypothesis/``).
+"""
 from __future__ import annotations
 
 import importlib.util
+import os
 import sys
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parent.parent
+
+settings.register_profile("deterministic", derandomize=True, database=None, deadline=None, print_blob=True)
+settings.register_profile("explore", derandomize=False, deadline=None, print_blob=True)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 
 @pytest.fixture(scope="session")
