@@ -25,7 +25,6 @@ NASTY = st.one_of(st.sampled_from([math.nan, math.inf, -math.inf, 0.0, -0.0, -1.
 PARAMS = [r["name"] for r in parameter_table() if isinstance(r["default"], float)]
 INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
 OUTPUTS = ("rope.y_mid", "car.y", "car.a_y", "shoe.F_UL", "plate.P_LR", "rope.T_top")
-SEEN: dict[str, set[str]] = {"parameter": set(), "input": set()}
 
 
 def _template(message: str) -> str:
@@ -51,10 +50,9 @@ def _reset(inst):
     assert inst.fmu.fmi2Reset(inst.fmu.component) == FMI_OK
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(name=st.sampled_from(PARAMS), value=NASTY)
-def test_fuzzed_parameter_gives_ok_or_a_named_error(elevator, name, value):
-    e = elevator
+def fuzz_parameter(e, name: str, value: float) -> str | None:
+    """Set one parameter of a reset instance, initialise, step: None if it ran to finite outputs, else the error
+    path of the fmi2Error it gave (after checking the logged message names the parameter)."""
     _reset(e)
     status = _set_raw(e, name, value)
     assert status in (FMI_OK, FMI_ERROR)
@@ -67,15 +65,14 @@ def test_fuzzed_parameter_gives_ok_or_a_named_error(elevator, name, value):
     if status == FMI_ERROR:
         msg = e.last_error()
         assert name in msg or "stability bound" in msg or "degenerate" in msg, msg
-        SEEN["parameter"].add(_template(msg))
-    else:
-        assert all(math.isfinite(x) for x in e.reader(OUTPUTS)())
+        return _template(msg)
+    assert all(math.isfinite(x) for x in e.reader(OUTPUTS)())
+    return None
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(name=st.sampled_from(INPUTS), value=NASTY, at=st.integers(0, 5))
-def test_fuzzed_input_jump_gives_ok_or_a_named_error(elevator, name, value, at):
-    e = elevator
+def fuzz_input(e, name: str, value: float, at: int) -> str | None:
+    """Step a reset instance 8 times with one input set at step ``at``: None if every output stayed finite, else
+    the error path of the fmi2Error it gave (after checking the logged message names the input)."""
     _reset(e)
     e.initialise(0.0)
     read = e.reader(OUTPUTS)
@@ -92,21 +89,37 @@ def test_fuzzed_input_jump_gives_ok_or_a_named_error(elevator, name, value, at):
     if status == FMI_ERROR:
         msg = e.last_error()
         assert name in msg or "diverged" in msg or "division by zero" in msg, msg
-        SEEN["input"].add(_template(msg))
+        return _template(msg)
+    return None
 
 
-def test_fuzzing_hit_several_error_paths():
-    # runs after the two fuzz tests (file order); how many distinct error paths they reached
-    if not (SEEN["parameter"] or SEEN["input"]):
-        pytest.skip("the fuzz tests above did not run in this session")
-    print(f"\nFMU fuzzing: {len(SEEN['parameter'])} parameter and {len(SEEN['input'])} input error paths")
-    for kind, paths in SEEN.items():
+@pytest.mark.fuzz
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(PARAMS), value=NASTY)
+def test_fuzzed_parameter_gives_ok_or_a_named_error(elevator, name, value):
+    fuzz_parameter(elevator, name, value)
+
+
+@pytest.mark.fuzz
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(name=st.sampled_from(INPUTS), value=NASTY, at=st.integers(0, 5))
+def test_fuzzed_input_jump_gives_ok_or_a_named_error(elevator, name, value, at):
+    fuzz_input(elevator, name, value, at)
+
+
+@pytest.mark.fuzz
+def test_fuzzing_hit_several_error_paths(elevator):
+    """On a fixed grid of its own (every real parameter at NaN and -1, every input at NaN and 1e300 from step 2),
+    the FMU reaches several distinct named error paths: whatever else ran, alone, under -k or under xdist."""
+    seen = {"parameter": {fuzz_parameter(elevator, n, v) for n in PARAMS for v in (math.nan, -1.0)},
+            "input": {fuzz_input(elevator, n, v, 2) for n in INPUTS for v in (math.nan, 1e300)}}
+    for paths in seen.values():
+        paths.discard(None)
+    print(f"\nFMU fuzzing: {len(seen['parameter'])} parameter and {len(seen['input'])} input error paths")
+    for kind, paths in seen.items():
         for p in sorted(paths):
             print(f"  {kind}: {p}")
-    assert len(SEEN["parameter"]) >= 2 and len(SEEN["input"]) >= 2
-
-
-
+    assert len(seen["parameter"]) >= 2 and len(seen["input"]) >= 2
 
 
 def test_sixteen_instances_in_one_process_equal_one_alone(fmu_dir):
