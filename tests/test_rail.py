@@ -185,6 +185,34 @@ def test_rail_model_rejects_too_many_modes():
         rail.rail_model(Parameters(rail_elements_per_span=1, n_rail_modes=1000))
 
 
+def test_rail_model_from_the_disk_cache_is_a_fresh_solve_bit_for_bit(tmp_path, monkeypatch):
+    """A solution left in the shared disk cache by a process with another BLAS configuration (here two threads)
+    is not read: a process gets the bits its own solve gives, so Dask workers that read the cache and the
+    process that solved the problem agree bit for bit (issue 12: they differed by 1e-16 in a sweep)."""
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    p = Parameters()
+
+    def build(cache: str, threads: int | None = None) -> rail.RailModel:
+        monkeypatch.setenv("ELEVATOR_SWAY_CACHE", str(tmp_path / cache))
+        rail._rail_model_cached.cache_clear()
+        if threads is None:
+            return rail.rail_model(p)
+        with monkeypatch.context() as m:
+            m.setattr(rail, "_single_blas_thread", lambda: threadpoolctl.threadpool_limits(threads, user_api="blas"))
+            return rail.rail_model(p)
+
+    try:
+        other = build("shared", threads=2)  # writes its solution into "shared"
+        reader = build("shared")
+        fresh = build("empty")
+    finally:
+        rail._rail_model_cached.cache_clear()
+    if np.array_equal(other.phi, fresh.phi):
+        pytest.skip("one and two BLAS threads give the same bits on this machine")
+    for name in ("phi", "omega_all", "residual", "bracket_forcing"):
+        assert np.array_equal(getattr(reader, name), getattr(fresh, name)), name
+
+
 # ---------------------------------------------------------------- 4. static point load
 @pytest.mark.parametrize("load_z", [2.25, 167.25, 101.0, 171.0, 1.0, 0.5, 0.0])
 def test_rail_static_flexibility_matches_direct_fe_solve(default_model, load_z):

@@ -256,14 +256,38 @@ def _single_blas_thread():
     return threadpool_limits(limits=1, user_api="blas")
 
 
+def _solver_fingerprint() -> str:
+    """What decides the last bits of an eigen-solution besides the matrices: the numpy version, and the BLAS that
+    numpy runs on (library, version, CPU kernel, threads now in effect), or without threadpoolctl the thread
+    settings of the environment. One BLAS thread and two give solutions 5e-12 apart (5e-16 relative in w^2)."""
+    parts = [f"numpy {np.__version__}"]
+    try:
+        from threadpoolctl import threadpool_info
+    except ImportError:
+        threads = [os.environ.get(v, "") for v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")]
+        parts.append(f"threads {threads} of {os.cpu_count()} cpus")
+    else:
+        blas = [i for i in threadpool_info() if i.get("user_api") == "blas"]
+        blas = [i for i in blas if "numpy" in str(i.get("filepath", ""))] or blas
+        parts += sorted(f"{i.get('internal_api')} {i.get('version')} {i.get('architecture')} "
+                        f"{i.get('num_threads')} threads" for i in blas)
+    return "; ".join(parts)
+
+
 def _eigen(K: np.ndarray, M: np.ndarray, n_modes: int, key: str) -> tuple[np.ndarray, np.ndarray]:
     """All eigenvalues w^2 and the lowest ``n_modes`` mass-normalised vectors of (K, M), cached on disk by ``key``.
 
     The generalised eigenproblem of the rail takes about a second; a process
     that has solved it once leaves the result (plain arrays, no pickle) for
-    the next, so a CLI run or an FMU instantiation starts at once.
+    the next, so a CLI run or an FMU instantiation starts at once. The file
+    name adds the solver's fingerprint to ``key``: the cache is shared by every
+    process of the user (other environments, FMU hosts, Dask workers), and a
+    process must read only what its own solve would give bit for bit, else a
+    Dask worker reading the file and the process that solved the problem itself
+    differ in the last bits of every result.
     """
     folder = _cache_dir()
+    key = hashlib.sha256(f"{key} {_solver_fingerprint()}".encode()).hexdigest()[:24]
     path = folder / f"rail-{key}.npz" if folder is not None else None
     if path is not None and path.exists():
         try:
