@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import filters
+
 __all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
            "steady_force_amplitude", "steady_window", "SHOES", "DEFAULT_CUTOFF"]
 
@@ -57,10 +59,8 @@ def low_passed(result, name: str, cutoff: float = DEFAULT_CUTOFF) -> tuple[np.nd
     fs = 1.0 / np.median(np.diff(t))
     if cutoff >= 0.5 * fs:
         raise ValueError(f"cutoff = {cutoff} Hz must lie below the Nyquist frequency {0.5 * fs:g} Hz of the output")
-    from scipy import signal  # here, not at import: scipy.signal costs 0.4 s, and an FMU loads the library
-
-    sos = signal.butter(4, cutoff, fs=fs, output="sos")
-    return t, signal.sosfiltfilt(sos, f) if f.size > 27 else f
+    # filters.py, not scipy.signal: importing scipy.signal takes longer than a short run's simulation
+    return t, filters.lowpass_zero_phase(f, cutoff, fs, order=4) if f.size > 27 else f
 
 
 def impact_measures(result, cutoff: float = DEFAULT_CUTOFF) -> dict[str, float]:

@@ -197,14 +197,14 @@ def compare_signal(t_reference, y_reference, t_test, y_test, tolerance: Toleranc
 
 def _lowpassed_mean_force(t: np.ndarray, impulse: np.ndarray, cutoff: float) -> tuple[np.ndarray, np.ndarray]:
     """Interval-mean force dJ/dt at the interval mid-times, zero-phase 4th-order Butterworth low-passed."""
-    from scipy import signal
+    from ..filters import lowpass_zero_phase
 
     mid = 0.5 * (t[1:] + t[:-1])
     force = np.diff(impulse) / np.diff(t)
     fs = 1.0 / float(np.median(np.diff(t)))
     if cutoff >= 0.5 * fs or force.size <= 27:  # too coarse or too short to filter: the interval means as they are
         return mid, force
-    return mid, signal.sosfiltfilt(signal.butter(4, cutoff, fs=fs, output="sos"), force)
+    return mid, lowpass_zero_phase(force, cutoff, fs, order=4)
 
 
 def derived_signals(t_reference: np.ndarray, columns: dict[str, np.ndarray], t_source: np.ndarray | None = None,
