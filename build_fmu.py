@@ -90,6 +90,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(ROOT / "build"), help="output folder (default build/)")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    from elevator_sway.extras import EXIT_MISSING, missing_message
+
+    try:
+        import pythonfmu  # noqa: F401  (fail before any build, naming the extra)
+    except ModuleNotFoundError as e:
+        print(f"build_fmu.py: error: {missing_message(e.name, 'python build_fmu.py')}", file=sys.stderr)
+        return EXIT_MISSING
     from elevator_sway.fmu.ssp import write_ssps
 
     t0 = time.perf_counter()

@@ -57,7 +57,7 @@ exit status:
   1  a signal left its funnel, or a run failed
   2  bad arguments or a malformed reference
   5  all that ran passed, but a runner could not run (e.g. FMUs not built): SKIPPED lines name why;
-     --allow-skip makes this 0
+     --allow-skip makes this 0; or pyfunnel is not installed (pip install 'elevator-sway[validate]')
 
 full run:     elevator-sway validate
 fast subset:  elevator-sway validate --fast            (stationary-bottom and up-5)
@@ -501,8 +501,10 @@ def run(args: argparse.Namespace) -> int:
     """``elevator-sway validate``: run, print the summary and the failures, return the exit status."""
     runners = _parse_runners(args.runner)
     if importlib.util.find_spec("pyfunnel") is None:
-        print("elevator-sway validate: error: pyfunnel is not installed (pip install pyfunnel)", file=sys.stderr)
-        return EXIT_USAGE
+        from ..extras import EXIT_MISSING, missing_message
+
+        print(f"elevator-sway: error: {missing_message('pyfunnel', 'elevator-sway validate')}", file=sys.stderr)
+        return EXIT_MISSING
     start = time.perf_counter()
     subset = "fast" if args.fast else "full"
     if not args.quiet:
