@@ -133,3 +133,33 @@ def test_killed_sweep_resumes_from_its_finished_cases(tmp_path):
     rows = sweep.run_sweep(sweep.expand_grid({"A_roof": values}, {"experiment": "stationary-middle", "duration": 20}),
                            out, workers=1, progress=False)
     assert sum(r["cached"] for r in rows) >= finished and all(r["error"] == "" for r in rows)
+
+
+def test_the_table_carries_units_and_each_named_experiments_settings(tmp_path):
+    """Parquet field metadata (and sweep.units.json beside a CSV) give every column's unit; a Table 2 row says
+    its v_max and direction, not only the experiment's name."""
+    from elevator_sway import sweep
+
+    row = {"experiment": "table2-3-down"}
+    sweep._add_settings(row)
+    assert row["v_max"] == 3.0 and row["a_max"] == 0.8 and row["t_total"] == 55.0 and row["direction"] == "down"
+    assert "landing" not in row
+    parked = {"experiment": "stationary-middle", "A_roof": 0.2}
+    sweep._add_settings(parked)
+    assert parked == {"experiment": "stationary-middle", "A_roof": 0.2, "landing": 28}
+    assert {c: sweep.column_unit(c) for c in ("rope_y_mid_peak", "P_UL_impulse", "gap_LR_min_moving", "a_y_max_pp",
+                                                 "a_y_a95_pp_Wd_mg", "F_UL_lowpass_peak", "v_max", "T1", "landing",
+                                                 "n_rope_segments", "wall_time", "error")} == {
+        "rope_y_mid_peak": "m", "P_UL_impulse": "N.s", "gap_LR_min_moving": "m", "a_y_max_pp": "m/s2",
+        "a_y_a95_pp_Wd_mg": "milli-g", "F_UL_lowpass_peak": "N", "v_max": "m/s", "T1": "s", "landing": "",
+        "n_rope_segments": "", "wall_time": "s", "error": ""}
+    rows = [dict(row, rope_y_mid_peak=0.4, error="", wall_time=1.0)]
+    path = sweep.write_table(rows, tmp_path)
+    if path.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        schema = pq.read_schema(path)
+        assert schema.field("rope_y_mid_peak").metadata[b"unit"] == b"m"
+        assert json.loads(schema.metadata[b"units"])["v_max"] == "m/s"
+    else:
+        assert json.loads((tmp_path / "sweep.units.json").read_text())["v_max"] == "m/s"

@@ -153,6 +153,7 @@ def run_case(case: dict, cache_dir: str | None = None, version: str | None = Non
             except (OSError, ValueError):
                 pass
     row: dict[str, Any] = dict(case)
+    _add_settings(row)
     start = time.perf_counter()
     try:
         name = case.get("experiment")
@@ -177,6 +178,18 @@ def run_case(case: dict, cache_dir: str | None = None, version: str | None = Non
         _atomic_write(Path(cache_dir) / f"{key}.json", json.dumps(row, default=float))
     row["cached"] = False
     return row
+
+
+def _add_settings(row: dict) -> None:
+    """Add the named experiment's own scenario settings (v_max, direction, landing, ...) that the case does not
+    set, so that every row says what ran, not only the experiment's name."""
+    from .experiments import EXPERIMENTS
+
+    exp = EXPERIMENTS.get(row.get("experiment"))
+    if exp is not None:
+        for name in exp.uses:
+            if name != "duration":
+                row.setdefault(name, getattr(exp.settings, name))
 
 
 def _atomic_write(path: Path, text: str) -> None:
@@ -237,21 +250,56 @@ def run_sweep(cases: list[dict], out: str | os.PathLike, scheduler: str | None =
     return rows
 
 
+_MEASURE_UNITS = (("_impulse", "N.s"), ("gap_", "m"), ("a_y_", "m/s2"), ("rope_y_mid", "m"),
+                  ("car_y", "m"), ("car_a_y", "m/s2"), ("F_", "N"), ("P_", "N"))
+
+
+def column_unit(name: str) -> str:
+    """SI unit of a sweep-table column ("" for names, flags and counts): parameters and scenario settings as in
+    ``elevator-sway params``, measures by their kind (``*_impulse`` N.s, ``gap_*`` m, ``F_*``/``P_*`` N,
+    ``a_y_*`` m/s2, ``*_mg`` milli-g), ``wall_time`` s."""
+    from .experiments import SETTING_INFO
+    from .parameters import parameter_table
+
+    if name == "wall_time":
+        return "s"
+    units = {r["name"]: r["unit"] for r in parameter_table()}
+    if name in units:
+        return "" if units[name] == "1" else units[name]
+    if name in SETTING_INFO:
+        return SETTING_INFO[name][0] if SETTING_INFO[name][0] != "1" else ""
+    if name.endswith("_mg"):
+        return "milli-g"
+    for key, unit in _MEASURE_UNITS:
+        if key in name:
+            return unit
+    return ""
+
+
 def write_table(rows: list[dict], out: Path) -> Path:
-    """The tidy table: one row per case; Parquet if pyarrow is installed, else CSV. Returns the file written."""
+    """The tidy table: one row per case; Parquet if pyarrow is installed, else CSV. Returns the file written.
+
+    Units: in Parquet, each field's metadata holds ``unit`` and the schema metadata ``units`` (JSON, column ->
+    unit); beside a CSV, ``sweep.units.json`` holds the same mapping (:func:`column_unit`).
+    """
     columns: list[str] = []
     for row in rows:
         for k in row:
             if k not in columns:
                 columns.append(k)
+    units = {c: column_unit(c) for c in columns}
     try:
         import pandas as pd
-        import pyarrow  # noqa: F401
+        import pyarrow as pa
+        import pyarrow.parquet as pq
 
         path = out / "sweep.parquet"
         frame = pd.DataFrame([{c: r.get(c) for c in columns} for r in rows], columns=columns)
+        table = pa.Table.from_pandas(frame, preserve_index=False)
+        fields = [f.with_metadata({"unit": units[f.name]}) for f in table.schema]
+        schema = pa.schema(fields, metadata={**(table.schema.metadata or {}), b"units": json.dumps(units).encode()})
         tmp = path.with_suffix(".parquet.part")
-        frame.to_parquet(tmp, index=False)
+        pq.write_table(table.cast(schema), tmp)
         os.replace(tmp, path)
         return path
     except ImportError:
@@ -264,6 +312,7 @@ def write_table(rows: list[dict], out: Path) -> Path:
             writer.writeheader()
             for r in rows:
                 writer.writerow({c: r.get(c, "") for c in columns})
+        _atomic_write(out / "sweep.units.json", json.dumps(units, indent=1) + "\n")
         os.replace(tmp, path)
         return path
 
