@@ -138,7 +138,7 @@ def test_set_parameter_A_roof_halves_the_rope_response(bottom, tmp_path):
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "2", "--set", "A_roof=0.05", "--out", str(tmp_path),
                            "--quiet"])
     assert rc == 0, err
-    h2, d2 = read_csv(tmp_path / "stationary-bottom.csv")
+    h2, d2 = read_csv(tmp_path / "stationary-bottom--A_roof=0.05.csv")
     y1, y2 = column(header, data, "rope.y_mid"), column(h2, d2, "rope.y_mid")
     peak1 = np.abs(y1).max()
     assert peak1 > 0.05  # the rope does respond over these 2 s
@@ -153,7 +153,7 @@ def test_set_scenario_setting_landing_and_repeated_set(tmp_path):
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.5", "--set", "landing=28", "--set", "A_roof=0",
                            "--out", str(tmp_path), "--quiet"])
     assert rc == 0, err
-    header, data = read_csv(tmp_path / "stationary-bottom.csv")
+    header, data = read_csv(tmp_path / "stationary-bottom--landing=28--A_roof=0.csv")
     np.testing.assert_allclose(column(header, data, "drive.l"), 86.4, atol=1e-9)
     np.testing.assert_array_equal(column(header, data, "drive.v"), 0.0)
     assert np.abs(column(header, data, "rope.y_mid")).max() < 1e-12  # no sway, no response
@@ -216,7 +216,7 @@ def test_user_dt_keeps_the_output_interval(tmp_path):
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.1", "--set", "dt=0.0003", "--out", str(tmp_path),
                            "--quiet"])
     assert rc == 0, err
-    header, data = read_csv(tmp_path / "stationary-bottom.csv")
+    header, data = read_csv(tmp_path / "stationary-bottom--dt=0.0003.csv")
     t = column(header, data, "time")
     np.testing.assert_allclose(np.diff(t), 0.005, atol=1e-9)
     assert t[-1] == pytest.approx(0.1, abs=1e-9)
@@ -403,3 +403,89 @@ def test_a_plate_pressed_deep_into_its_rail_warns(tmp_path):
     assert rc == 0 and "warning: a retainer plate is pressed" in out
     rc, out, _ = run_main(["run", "stationary-top", "--duration", "6", "--out", str(tmp_path), "--quiet"])
     assert rc == 0 and "warning" not in out  # the paper's sway stays a small contact
+
+
+def test_a_run_with_set_gets_its_own_files_and_a_replaced_file_is_announced(tmp_path):
+    """--set names the files after the change; the default run's files stay; re-running says it replaces them."""
+    args = ["run", "stationary-bottom", "--duration", "0.2", "--out", str(tmp_path), "--quiet"]
+    assert run_main(args)[0] == 0
+    before = (tmp_path / "stationary-bottom.csv").read_bytes()
+    rc, out, err = run_main(args + ["--set", "A_roof=0.2"])
+    assert rc == 0, err
+    assert (tmp_path / "stationary-bottom.csv").read_bytes() == before
+    assert (tmp_path / "stationary-bottom--A_roof=0.2.csv").exists()
+    assert (tmp_path / "stationary-bottom--A_roof=0.2.png").exists()
+    assert "replacing" not in err
+    rc, _, err = run_main(args + ["--set", "A_roof=0.2"])
+    assert rc == 0 and "replacing" in err and "stationary-bottom--A_roof=0.2.csv" in err
+    rc, out, err = run_main(args + ["--name", "mine"])
+    assert rc == 0 and sorted(p.name for p in tmp_path.glob("mine.*")) == ["mine.csv", "mine.png"]
+    assert run_main(args + ["--name", "sub/mine"])[0] == 2
+
+
+def test_an_out_that_is_a_file_is_refused_in_plain_words(tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.1", "--out", str(target), "--quiet"])
+    assert rc == 2 and "is a file, not a folder" in err
+    assert target.read_text() == "x"
+
+
+def test_a_mistyped_name_suggests_the_closest_one():
+    rc, _, err = run_main(["run", "stationary-botom"])
+    assert rc == 2 and "did you mean stationary-bottom?" in err
+    rc, _, err = run_main(["run", "stationary-bottom", "--set", "A_rof=0.2"])
+    assert rc == 2 and "did you mean A_roof?" in err
+    rc, _, err = run_main(["sweep", "up-6", "--out", "unused"])
+    assert rc == 2 and "did you mean up-5?" in err
+
+
+def test_params_lists_parameters_and_scenario_settings_within_the_width():
+    rc, out, _ = run_main(["params"])
+    assert rc == 0
+    assert max(len(line) for line in out.splitlines()) <= 110
+    settings = out.split("scenario settings")[1]
+    for name in es.experiments.SETTING_NAMES:
+        assert re.search(rf"^{name}\s", settings, re.M), name
+    assert re.search(r"^v_max\s+5\s+m/s\s", settings, re.M)
+
+
+def test_the_first_run_says_it_compiles(monkeypatch, tmp_path):
+    from elevator_sway import _jitcache
+
+    assert _jitcache.will_compile(solver.advance) is False  # the tests' earlier runs cached it
+    monkeypatch.setattr(_jitcache, "will_compile", lambda *f: True)
+    rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.05", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0 and "compiling kernels, once per installation" in err
+
+
+def test_run_and_cosim_print_one_summary_layout(capsys):
+    """print_summary is the one layout; a streamed run (no low-passed force) prints '-' in that column."""
+    from elevator_sway import cli
+
+    peaks = {"rope.y_mid": 0.5, "car.y": 1e-3, "car.a_y": 0.2}
+    for s in SHOES:
+        peaks.update({f"shoe.F_{s}": 100.0, f"plate.P_{s}": 0.0, f"plate.gap_{s}": 0.004})
+    cli.print_summary("t", "timing", peaks, None, dict.fromkeys(SHOES, 0.0), "wrote x")
+    text = capsys.readouterr().out
+    assert "F_lowpass20Hz [N]" in text and "min gap [mm]" in text and "|car y| 1.000 mm" in text
+    assert re.search(r"^  UL\s+100\.0\s+-\s+0\.0", text, re.M)
+
+
+def test_build_fmu_without_pythonfmu_exits_5_naming_the_extra(tmp_path):
+    code = ("import sys; sys.modules['pythonfmu'] = None; sys.argv = ['build_fmu.py', '--out', sys.argv[1]]; "
+            "import runpy; runpy.run_path('build_fmu.py', run_name='__main__')")
+    root = Path(__file__).resolve().parents[1]
+    r = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True, cwd=root,
+                       timeout=300)
+    assert r.returncode == 5, r.stderr
+    assert "pip install 'elevator-sway[fmu]'" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_validate_without_pyfunnel_exits_5_naming_the_extra(monkeypatch):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pyfunnel" else real(name, *a))
+    rc, _, err = run_main(["validate", "--fast"])
+    assert rc == 5 and "pip install 'elevator-sway[validate]'" in err

@@ -32,7 +32,7 @@ def test_recorded_sway_drives_a_cli_run(tmp_path, capsys):
     assert cli.main(["run", "stationary-middle", "--sway-csv", str(path), "--duration", "4", "--out",
                      str(tmp_path / "o"), "--quiet"]) == 0
     assert "roof sway from record.csv" in capsys.readouterr().out
-    data = np.genfromtxt(tmp_path / "o" / "stationary-middle.csv", delimiter=",", names=True)
+    data = np.genfromtxt(tmp_path / "o" / "stationary-middle--sway=record.csv", delimiter=",", names=True)
     np.testing.assert_allclose(data["buildingy_roof"], 0.02 * np.sin(data["time"]), atol=2e-6)
     assert cli.main(["run", "stationary-middle", "--sway-csv", str(tmp_path / "missing.csv"), "--out",
                      str(tmp_path / "o")]) == 4  # unreadable file: the write/IO error path

@@ -50,3 +50,18 @@ def ensure_fresh_cache() -> None:
         _STAMP.write_text(current + "\n")
     except OSError:  # read-only install: numba then keeps its cache elsewhere or not at all
         pass
+
+
+def will_compile(*functions) -> bool:
+    """True if one of these numba functions has no build in numba's on-disk cache, so that its first call in
+    this process compiles it (seconds, not milliseconds). False when it cannot tell (another numba version)."""
+    import os
+
+    for function in functions:
+        try:
+            index = function._cache._cache_file._index_path  # numba's cache index of the function
+        except AttributeError:
+            return False
+        if not os.path.exists(index):
+            return True
+    return False

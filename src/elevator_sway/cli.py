@@ -8,18 +8,27 @@ hoistway, safe landings).
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
 import time
 from pathlib import Path
 
 from . import measures
-from .experiments import EXPERIMENTS, SETTING_NAMES, experiment, tabulated_sway_from_csv
+from .experiments import EXPERIMENTS, SETTING_NAMES, experiment, setting_table, tabulated_sway_from_csv
+from .extras import EXIT_MISSING, missing_message
 from .parameters import ParameterError, Parameters, parameter_table
 from .profile import ProfileError
 from .simulate import simulate
 from .solver import DivergenceError, InputError
 
-__all__ = ["main", "parse_sets"]
+__all__ = ["main", "parse_sets", "output_stem", "print_summary", "summary_of_result", "summary_of_extremes",
+           "announce_compile"]
+
+
+def did_you_mean(name: str, known) -> str:
+    """`` (did you mean X?)`` for the known name closest to ``name``, or an empty string."""
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]}?)" if close else ""
 
 
 def parse_sets(items: list[str]) -> tuple[dict, dict]:
@@ -34,9 +43,102 @@ def parse_sets(items: list[str]) -> tuple[dict, dict]:
         elif name in SETTING_NAMES:
             settings[name] = value
         else:
-            raise ParameterError(f"--set {name}: unknown name; parameters: {', '.join(Parameters.names())}; "
-                                 f"scenario settings: {', '.join(SETTING_NAMES)}")
+            raise ParameterError(f"--set {name}: unknown name{did_you_mean(name, Parameters.names() + SETTING_NAMES)}; "
+                                 "'elevator-sway params' lists the parameters and scenario settings")
     return params, settings
+
+
+def _experiment_arg(name: str) -> str:
+    """argparse type of an experiment name: a mistyped one is refused with the closest name."""
+    if name not in EXPERIMENTS:
+        raise argparse.ArgumentTypeError(f"unknown experiment {name!r}{did_you_mean(name, EXPERIMENTS)}; "
+                                         "'elevator-sway experiments' lists them")
+    return name
+
+
+def output_stem(experiment_name: str, sets: list[str] | None = None, sway_csv: str | None = None,
+                name: str | None = None) -> str:
+    """File name (without suffix) of a run's outputs: ``name`` if given, else the experiment's name followed by
+    what changed it, e.g. ``stationary-bottom--A_roof=0.2--landing=28`` (``--sway=FILE`` for a sway record), so
+    that a run with ``--set`` does not replace the default run's files. ``--duration`` and
+    ``--output-interval`` do not change the name."""
+    if name:
+        if Path(name).name != name or name in (".", ".."):
+            raise ParameterError(f"--name {name!r}: a file name without a folder (the folder is --out)")
+        return name
+    parts = [experiment_name] + ["".join(item.split()) for item in (sets or [])]
+    if sway_csv:
+        parts.append(f"sway={Path(sway_csv).stem}")
+    return "--".join(part.replace("/", "_") for part in parts)
+
+
+def out_folder(out: str) -> Path:
+    """``--out`` as a folder; one that is an existing file is refused in plain words."""
+    folder = Path(out)
+    if folder.exists() and not folder.is_dir():
+        raise ParameterError(f"--out {out}: is a file, not a folder; give a folder (it is created if missing)")
+    return folder
+
+
+def output_paths(out: str, stem: str, suffixes: tuple[str, ...] = (".csv", ".png")) -> list[Path]:
+    """The output files ``OUT/STEM.suffix``; refuses an ``--out`` that is a file and says which files a run
+    will replace (never silently)."""
+    folder = out_folder(out)
+    paths = [folder / f"{stem}{suffix}" for suffix in suffixes]
+    existing = [str(p) for p in paths if p.exists()]
+    if existing:
+        print(f"note: replacing {' and '.join(existing)} from an earlier run (--name NAME writes other files)",
+              file=sys.stderr)
+    return paths
+
+
+def announce_compile() -> None:
+    """Say so on stderr when this run compiles the solver's kernels (the first run of an installation)."""
+    from . import solver
+    from ._jitcache import will_compile
+
+    if will_compile(solver.advance):
+        print("compiling kernels, once per installation, ~15 s ...", file=sys.stderr, flush=True)
+
+
+def summary_of_result(result) -> tuple[dict, dict | None, dict]:
+    """(peaks, low-passed force peaks, plate impulses) of an in-memory result, for :func:`print_summary`."""
+    peaks = measures.peaks(result)
+    imp = measures.impact_measures(result)
+    lowpass = {s: imp["shoe.F_lp_" + s] for s in measures.SHOES}
+    impulse = {s: imp["plate.impulse_total_" + s] for s in measures.SHOES}
+    return peaks, lowpass, impulse
+
+
+def summary_of_extremes(lo_hi: dict) -> tuple[dict, None, dict]:
+    """(peaks, None, plate impulses) from a streamed run's per-column (min, max), for :func:`print_summary`."""
+    peaks = {k: max(abs(lo_hi[k][0]), abs(lo_hi[k][1])) for k in ("rope.y_mid", "car.y", "car.a_y")}
+    for s in measures.SHOES:
+        peaks["shoe.F_" + s] = lo_hi["shoe.F_" + s][1]
+        peaks["plate.P_" + s] = lo_hi["plate.P_" + s][1]
+        peaks["plate.gap_" + s] = lo_hi["plate.gap_" + s][0]
+    impulse = {s: lo_hi["plate.J_" + s][1] - lo_hi["plate.J_" + s][0] for s in measures.SHOES}  # J only grows
+    return peaks, None, impulse
+
+
+def print_summary(title: str, timing: str, peaks: dict, lowpass: dict | None, impulse: dict, written: str) -> None:
+    """The summary that ``run`` and ``cosim`` print, in one layout and one set of units.
+
+    ``peaks``: |rope.y_mid| [m], |car.y| [m], |car.a_y| [m/s2], max shoe.F_* and plate.P_* [N], min plate.gap_* [m];
+    ``lowpass``: per shoe the peak of the 20 Hz low-passed force [N] (None: not available, printed as -);
+    ``impulse``: per shoe the total plate impulse [N.s].
+    """
+    print(title)
+    print(f"  {timing}")
+    print(f"  peak |rope midpoint| {peaks['rope.y_mid']:.4f} m, |car y| {1e3 * peaks['car.y']:.3f} mm, "
+          f"|car a_y| {peaks['car.a_y']:.4f} m/s2")
+    print("  shoe   F_max [N]   F_lowpass20Hz [N]   P_max [N]   plate impulse [N.s]   min gap [mm]")
+    for s in measures.SHOES:
+        lp = f"{lowpass[s]:17.1f}" if lowpass is not None else f"{'-':>17}"
+        print(f"  {s:<4} {peaks['shoe.F_' + s]:11.1f} {lp} {peaks['plate.P_' + s]:11.1f} "
+              f"{impulse[s]:21.4f} {1e3 * peaks['plate.gap_' + s]:14.3f}")
+    _warn_deep_contact(min(peaks["plate.gap_" + s] for s in measures.SHOES))
+    print(f"  {written}")
 
 
 def _experiment_list() -> str:
@@ -50,9 +152,6 @@ def _cmd_run(args: argparse.Namespace) -> int:
     params = Parameters(**overrides)
     if args.duration is not None:
         settings["duration"] = args.duration
-    out = Path(args.out)
-    csv_path = out / f"{args.experiment}.csv"
-    png_path = out / f"{args.experiment}.png"
     scenario = experiment(args.experiment, params, **settings)
     if args.sway_csv:
         scenario.sway = tabulated_sway_from_csv(args.sway_csv)
@@ -63,25 +162,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
             print(f"warning: the record {Path(args.sway_csv).name} covers [{t0:g}, {t1:g}] s and the run "
                   f"[0, {scenario.duration:g}] s: outside the record the roof holds its first or last value "
                   "(at rest)", file=sys.stderr)
+    stem = output_stem(args.experiment, args.set, args.sway_csv, args.name)
+    csv_path, png_path = output_paths(args.out, stem)
+    announce_compile()
     if args.stream or scenario.duration > STREAM_ABOVE:
         return _run_streamed(args, params, scenario, csv_path, png_path)
     result = simulate(scenario, params, progress=not args.quiet)
     result.save_csv(csv_path)
     result.plot(png_path)
-    pk = result.peaks()
-    imp = measures.impact_measures(result)
-    print(f"{args.experiment}: {result.scenario.description}")
-    print(f"  simulated {result.time[-1]:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
-          f"{result.real_time_factor:.0f}), dt = {result.dt:.4g} s (stability bound {result.dt_max:.3g} s, "
-          f"{result.dt_limiter})")
-    print(f"  peak |rope midpoint| {pk['rope.y_mid']:.4f} m, |car y| {1e3 * pk['car.y']:.3f} mm, "
-          f"|car a_y| {pk['car.a_y']:.4f} m/s2")
-    print("  shoe        F_max [N]   F_lowpass20Hz [N]   P_max [N]   plate impulse [N.s]   min gap [mm]")
-    for s in measures.SHOES:
-        print(f"  {s:<10} {pk['shoe.F_' + s]:10.1f} {imp['shoe.F_lp_' + s]:16.1f} {pk['plate.P_' + s]:13.1f} "
-              f"{imp['plate.impulse_total_' + s]:17.4f} {1e3 * pk['plate.gap_' + s]:16.3f}")
-    _warn_deep_contact(min(pk["plate.gap_" + s] for s in measures.SHOES))
-    print(f"  wrote {csv_path} and {png_path}")
+    print_summary(f"{args.experiment}: {result.scenario.description}",
+                  f"simulated {result.time[-1]:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
+                  f"{result.real_time_factor:.0f}), dt = {result.dt:.4g} s (stability bound {result.dt_max:.3g} s, "
+                  f"{result.dt_limiter})",
+                  *summary_of_result(result), f"wrote {csv_path} and {png_path}")
     return 0
 
 
@@ -106,20 +199,14 @@ def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int
 
     result = simulate_to_csv(csv_path, scenario, params, progress=not args.quiet)
     result.plot(png_path)
-    lo_hi = result.peaks_all
-    print(f"{args.experiment}: {result.scenario.description} (streamed to disk)")
-    print(f"  simulated {result.scenario.duration:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
-          f"{result.scenario.duration / result.wall_time:.0f}), {result.rows_written} rows")
-    rope = max(abs(lo_hi["rope.y_mid"][0]), abs(lo_hi["rope.y_mid"][1]))
-    acc = max(abs(lo_hi["car.a_y"][0]), abs(lo_hi["car.a_y"][1]))
-    print(f"  peak |rope midpoint| {rope:.4f} m, |car a_y| {acc:.4f} m/s2")
-    print("  shoe        F_max [N]   P_max [N]   plate impulse [N.s]   min gap [mm]")
-    for s in measures.SHOES:
-        print(f"  {s:<10} {lo_hi['shoe.F_' + s][1]:10.1f} {lo_hi['plate.P_' + s][1]:11.1f} "
-              f"{lo_hi['plate.J_' + s][1]:21.4f} {1e3 * lo_hi['plate.gap_' + s][0]:14.3f}")
-    _warn_deep_contact(min(lo_hi["plate.gap_" + s][0] for s in measures.SHOES))
     every = max(1, result.rows_written // result.data.shape[0])
-    print(f"  wrote {csv_path} and {png_path} (the plot shows {'every row' if every == 1 else f'1 row in {every}'})")
+    print_summary(f"{args.experiment}: {result.scenario.description} (streamed to disk)",
+                  f"simulated {result.scenario.duration:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
+                  f"{result.scenario.duration / result.wall_time:.0f}), {result.rows_written} rows; F_lowpass20Hz "
+                  "is computed for in-memory runs only",
+                  *summary_of_extremes(result.peaks_all),
+                  f"wrote {csv_path} and {png_path} (the plot shows "
+                  f"{'every row' if every == 1 else f'1 row in {every}'})")
     return 0
 
 
@@ -128,11 +215,29 @@ def _cmd_experiments(args: argparse.Namespace) -> int:
     return 0
 
 
+def _table(rows: list[dict], columns: tuple[str, ...], width: int = 110) -> list[str]:
+    """Rows as fixed-width text columns; the last column (the description) wraps under itself."""
+    import textwrap
+
+    widths = [max(len(c), *(len(str(r[c])) for r in rows)) for c in columns[:-1]]
+    indent = sum(widths) + 2 * len(widths)
+    wrap = max(30, width - indent)
+    out = ["  ".join(c.ljust(w) for c, w in zip(columns, widths)) + "  " + columns[-1]]
+    for r in rows:
+        lines = textwrap.wrap(str(r[columns[-1]]), wrap) or [""]
+        out.append("  ".join(str(r[c]).ljust(w) for c, w in zip(columns, widths)) + "  " + lines[0])
+        out.extend(" " * indent + line for line in lines[1:])
+    return out
+
+
 def _cmd_params(args: argparse.Namespace) -> int:
-    print(f"{'name':<26} {'default':>12} {'unit':<8} {'range':<22} description")
-    for row in parameter_table():
-        print(f"{row['name']:<26} {row['default']!s:>12} {row['unit']:<8} {row['range']:<22} {row['description']}")
-    print(f"\nscenario settings (also --set NAME=VALUE): {', '.join(SETTING_NAMES)}")
+    def shown(rows):
+        return [dict(r, default=f"{r['default']:g}" if isinstance(r["default"], float) else r["default"]) for r in rows]
+
+    print("parameters (Parameters(NAME=...), --set NAME=VALUE, FMU parameters), SI units:")
+    print("\n".join(_table(shown(parameter_table()), ("name", "default", "unit", "range", "description"))))
+    print("\nscenario settings (--set NAME=VALUE; every named experiment sets its own defaults):")
+    print("\n".join(_table(shown(setting_table()), ("name", "default", "unit", "range", "description"))))
     return 0
 
 
@@ -175,7 +280,7 @@ def _cmd_resonance_map(args: argparse.Namespace) -> int:
         raise ParameterError(f"resonance-map takes parameters only, not scenario settings {list(settings)}")
     if args.T1 is not None:
         params = params.replace(T1=args.T1)
-    write_resonance_map(params, Path(args.out), n_positions=args.positions, f_max=args.fmax, n_freq=args.nfreq,
+    write_resonance_map(params, out_folder(args.out), n_positions=args.positions, f_max=args.fmax, n_freq=args.nfreq,
                         n_modes=args.modes)
     return 0
 
@@ -198,14 +303,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             raise ParameterError("name the experiments (positional or --grid experiment=a,b) or use --table2")
         unknown = [e for e in experiments if e not in EXPERIMENTS]
         if unknown:
-            raise ParameterError(f"unknown experiment(s) {unknown}")
+            raise ParameterError(f"unknown experiment {unknown[0]!r}{did_you_mean(unknown[0], EXPERIMENTS)}; "
+                                 "'elevator-sway experiments' lists them")
         cases = [dict(c, experiment=e) for e in experiments for c in sweep.expand_grid(grids, base)]
     valid = set(Parameters.names()) | set(SETTING_NAMES) | {"experiment"}
     bad = sorted({k for c in cases for k in c if k not in valid})
     if bad:
-        raise ParameterError(f"unknown sweep name(s) {bad}; parameters: {', '.join(Parameters.names())}; "
-                             f"scenario settings: {', '.join(SETTING_NAMES)}")
-    out = Path(args.out)
+        raise ParameterError(f"unknown sweep name {bad[0]!r}{did_you_mean(bad[0], valid)}; "
+                             "'elevator-sway params' lists the parameters and scenario settings")
+    out = out_folder(args.out)
     start = time.perf_counter()
     rows = sweep.run_sweep(cases, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet,
                            series=args.series, use_cache=not args.no_cache)
@@ -228,8 +334,11 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a named experiment, write CSV + PNG, print the peaks",
                          formatter_class=argparse.RawDescriptionHelpFormatter,
                          description="Run a named experiment.\n\nexperiments:\n" + _experiment_list())
-    run.add_argument("experiment", choices=list(EXPERIMENTS), metavar="EXPERIMENT", help="experiment name (below)")
-    run.add_argument("--out", default="out", help="output folder (default: out)")
+    run.add_argument("experiment", type=_experiment_arg, metavar="EXPERIMENT", help="experiment name (below)")
+    run.add_argument("--out", default="out", help="output folder, created if missing (default: out)")
+    run.add_argument("--name", help="file name of the CSV and PNG without suffix (default: the experiment's name, "
+                                    "followed by the --set values and the sway file, e.g. "
+                                    "stationary-bottom--A_roof=0.2)")
     run.add_argument("--set", action="append", metavar="NAME=VALUE",
                      help="override a parameter or scenario setting (repeatable); see 'elevator-sway params'")
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
@@ -240,11 +349,20 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--stream", action="store_true",
                      help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")
     run.set_defaults(func=_cmd_run)
-    ex = sub.add_parser("experiments", help="list the named experiments")
+    ex = sub.add_parser("experiments", help="list the named experiments",
+                        description="List the named experiments (the names 'run', 'cosim', 'sweep' and 'validate' "
+                                    "take) with what each one runs.")
     ex.set_defaults(func=_cmd_experiments)
-    pa = sub.add_parser("params", help="list all parameters with units, defaults and ranges")
+    pa = sub.add_parser("params", help="list all parameters with units, defaults and ranges",
+                        description="List every model parameter and scenario setting with its default, SI unit, "
+                                    "allowed range and meaning: the names --set NAME=VALUE, Parameters(NAME=...) "
+                                    "and the FMUs take.")
     pa.set_defaults(func=_cmd_params)
-    mo = sub.add_parser("modes", help="natural frequencies, damping and mode make-up of the linearised system")
+    mo = sub.add_parser("modes", help="natural frequencies, damping and mode make-up of the linearised system",
+                        description="Linearise the coupled model at one car position (rope length --l or --landing, "
+                                    "frozen speed --v) and list its modes: frequency, damping ratio and the share "
+                                    "of kinetic energy in the rope, the car's translation and rotation, and the "
+                                    "rails; --npz writes the state-space matrices.")
     mo.add_argument("--l", type=float, help="rope length [m], e.g. 167.4 (the bottom landing); give --l or --landing")
     mo.add_argument("--landing", type=int, help="or: the landing the car is parked at")
     mo.add_argument("--v", type=float, default=0.0, help="frozen car speed [m/s], > 0 going down (default 0)")
@@ -320,11 +438,9 @@ def main(argv: list[str] | None = None) -> int:
         sys.stderr.close()
         return 0
     except ModuleNotFoundError as e:  # an optional part not installed
-        extra = {"fmpy": "fmu", "pythonfmu": "fmu", "ecospy": "ecos", "pyfunnel": "validate",
-                 "openseespy": "validate", "pandas": "pandas"}.get((e.name or "").split(".")[0])
-        hint = f": pip install 'elevator-sway[{extra}]'" if extra else ""
-        print(f"elevator-sway: error: this command needs the package {e.name}{hint}", file=sys.stderr)
-        return 5
+        print(f"elevator-sway: error: {missing_message(e.name or '', f'elevator-sway {args.command}')}",
+              file=sys.stderr)
+        return EXIT_MISSING
     except OSError as e:
         # (a Dask scheduler that does not answer raises a plain OSError "Timed out trying to connect ...")
         network = isinstance(e, (ConnectionError, TimeoutError)) or (e.errno is None and "connect" in str(e).lower())

@@ -7,10 +7,6 @@ The FMUs come from ``python build_fmu.py`` (``build/fmu``); the master is
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
-
-from .solver import COLUMNS, UNITS
-from .system import SHOES
 
 DESCRIPTION = ("Co-simulate a named experiment with the three FMUs (BuildingSway, ElevatorDrive, "
                "ElevatorRopeCarRail) through fmpy at a fixed communication step; write the CSV (same columns as "
@@ -20,12 +16,14 @@ __all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .experiments import EXPERIMENTS
+    from .cli import _experiment_arg
 
-    parser.add_argument("experiment", choices=list(EXPERIMENTS), metavar="EXPERIMENT",
+    parser.add_argument("experiment", type=_experiment_arg, metavar="EXPERIMENT",
                         help="experiment name (elevator-sway experiments)")
     parser.add_argument("--step", type=float, default=0.01, help="communication step [s] (default 0.01)")
-    parser.add_argument("--out", default="out", help="output folder (default: out)")
+    parser.add_argument("--out", default="out", help="output folder, created if missing (default: out)")
+    parser.add_argument("--name", help="file name of the CSV and PNG without suffix (default: the experiment's name, "
+                                       "the --set values, then -cosim, e.g. up-5--A_roof=0.2-cosim)")
     parser.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     parser.add_argument("--output-interval", type=float, help="row spacing of the CSV [s], a multiple of --step")
     parser.add_argument("--set", action="append", metavar="NAME=VALUE",
@@ -37,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import parse_sets
+    from .cli import output_paths, output_stem, parse_sets, print_summary, summary_of_extremes, summary_of_result
     from .fmu.master import CosimError, cosimulate, cosimulate_to_csv
     from .parameters import Parameters
 
@@ -48,32 +46,31 @@ def run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         settings["duration"] = args.duration
     duration = experiment(args.experiment, params, **settings).duration
-    out = Path(args.out)
-    csv = out / f"{args.experiment}-cosim.csv"
-    png = out / f"{args.experiment}-cosim.png"
+    stem = args.name or output_stem(args.experiment, args.set) + "-cosim"
+    csv, png = output_paths(args.out, output_stem(args.experiment, name=stem))
     common = dict(step=args.step, output_interval=args.output_interval, fmu_dir=args.fmu_dir,
                   progress=False if args.quiet else None, **settings)
     try:
-        if args.stream or duration > STREAM_ABOVE:
+        streamed = args.stream or duration > STREAM_ABOVE
+        if streamed:
             res = cosimulate_to_csv(csv, args.experiment, params, **common)
-            peaks = {k: max(abs(lo), abs(hi)) for k, (lo, hi) in res.peaks_all.items() if k != "time"}
+            summary = summary_of_extremes(res.peaks_all)
         else:
             res = cosimulate(args.experiment, params, **common)
             res.save_csv(csv)
-            peaks = res.peaks()
+            summary = summary_of_result(res)
     except CosimError as e:
         import sys
 
         print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
         return 3
     res.plot(png, note=f"co-simulated: three FMUs, {args.step:g} s communication step")
-    print(f"{args.experiment}: co-simulated {duration:g} s with a {args.step:g} s communication step in "
-          f"{res.wall_time:.2f} s (real-time factor {duration / res.wall_time:.0f}); smallest Zhai step {res.dt:.3g} s")
-    units = dict(zip(COLUMNS, UNITS))
-    names = ["rope.y_mid", "car.y", "car.a_y"] + [f"{k}_{s}" for k in ("shoe.F", "plate.P") for s in SHOES]
-    for name in names:
-        print(f"  peak |{name}| {peaks[name]:.6g} {units[name]}")
-    print(f"  csv: {csv}\n  png: {png}")
+    print_summary(f"{args.experiment}: {res.scenario.description} (co-simulated: three FMUs"
+                  f"{', streamed to disk' if streamed else ''})",
+                  f"co-simulated {duration:.2f} s in {res.wall_time:.2f} s wall (real-time factor "
+                  f"{duration / res.wall_time:.0f}), communication step {args.step:g} s, smallest Zhai step "
+                  f"{res.dt:.4g} s" + ("; F_lowpass20Hz is computed for in-memory runs only" if streamed else ""),
+                  *summary, f"wrote {csv} and {png}")
     return 0
 
 

@@ -27,7 +27,8 @@ from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
 __all__ = ["Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment", "experiment_names",
-           "ExperimentSettings", "SETTING_NAMES", "tabulated_sway_from_csv"]
+           "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
+           "tabulated_sway_from_csv"]
 
 
 class ParkedDrive:
@@ -152,6 +153,31 @@ class ExperimentSettings:
 
 
 SETTING_NAMES = [f.name for f in fields(ExperimentSettings)]
+
+SETTING_INFO: dict[str, tuple[str, str, str]] = {
+    "landing": ("1", "[1, n_landings]", "parked car: the landing it stands at (1 = bottom)"),
+    "duration": ("s", "(0, inf)", "simulated time; default: 120 s parked, t_total + 2 t_rest for a run"),
+    "v_max": ("m/s", "(0, critical speed)", "run: top speed"),
+    "a_max": ("m/s2", "(0, 1.5]", "run: acceleration of stages 2 and 6"),
+    "t_total": ("s", "(0, inf), a seven-stage profile", "run: travel time"),
+    "l_total": ("m", "(0, hoistway]", "run: travel from the bottom landing's rope length"),
+    "direction": ("", "up or down", "run: direction of travel"),
+    "t_rest": ("s", "[0, inf)", "run: parked before and after the travel"),
+}
+"""Per scenario setting: (unit, allowed range, description); the defaults are each experiment's own."""
+
+
+def setting_table() -> list[dict[str, Any]]:
+    """Rows (name, default, unit, range, description) for every scenario setting; ``default`` is the value of
+    the generic settings, which every named experiment overrides with its own (Table 2 case, landing)."""
+    defaults = ExperimentSettings()
+    rows = []
+    for name in SETTING_NAMES:
+        unit, allowed, description = SETTING_INFO[name]
+        value = getattr(defaults, name)
+        default = "per experiment" if name in ("landing", "duration") else value
+        rows.append({"name": name, "default": default, "unit": unit, "range": allowed, "description": description})
+    return rows
 
 
 def _parked(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:

@@ -137,8 +137,11 @@ def _progress_bar(scenario, progress):
         return None
     from tqdm import tqdm
 
+    # the rate always as simulated seconds per wall second (tqdm's own format turns it over below 1)
     return tqdm(total=round(scenario.duration, 3), unit="s sim", delay=2.0, desc=scenario.name, leave=False,
-                disable=progress is None and not _stderr_is_tty())
+                disable=progress is None and not _stderr_is_tty(),
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} s simulated "
+                           "[{elapsed}<{remaining}, {rate_noinv_fmt}]")
 
 
 def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters | None = None, *,
