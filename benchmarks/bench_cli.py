@@ -98,8 +98,9 @@ def main() -> int:
         for k, name in enumerate(STAGE_NAMES):
             print(f"  {name:<26} {statistics.median(r[k] for r in rows):8.3f}")
         print(f"  {'sum':<26} {statistics.median(sum(r[:-1]) for r in rows):8.3f}")
-        print(f"  (the solver's own loop: {statistics.median(r[-1] for r in rows):.3f} s wall of 'simulate'; the rest "
-              "of 'simulate' is numba's start-up in a new process and loading the cached kernels)")
+        print(f"  ('simulate' holds numba's start-up in a new process, loading the cached kernels and the solver's "
+              f"loop, which took {statistics.median(r[-1] for r in rows):.3f} s wall: on a loaded machine wall time "
+              "exceeds CPU time)")
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
     return 0
 
