@@ -133,12 +133,12 @@ def test_verdicts_follow_the_runs_not_the_page():
     """Swap the up and down runs, and the bottom and top landings: the verdicts that depend on them flip."""
     from elevator_sway import sweep
 
-    runs, _ = report._model_runs()
+    runs, _ = report.model_runs()
     rows = [dict(sweep.case_measures(runs[f"table2-{c}-{d}"]), experiment=f"table2-{c}-{d}")
             for c in range(1, 11) for d in ("up", "down")]
 
     def verdicts(runs, rows):
-        return {f.claim: f.status for f in report._findings(runs, rows, None)}
+        return {f.claim: f.status for f in report.findings(runs, rows, None)}
 
     plain = verdicts(runs, rows)
     swapped_runs = dict(runs, **{"up-5": runs["down-5"], "down-5": runs["up-5"], "bottom": runs["top"],
@@ -152,5 +152,5 @@ def test_verdicts_follow_the_runs_not_the_page():
         assert plain[claim] == "PASS" and swapped[claim] == "FAIL", claim
     resonance = next(c for c in plain if c.startswith("Parked, the rope resonates"))
     assert plain[resonance] == "PASS" and swapped[resonance] == "FAIL"
-    figure8 = [f.status for f in report._findings(runs, rows, None) if f.figures == "8"]
+    figure8 = [f.status for f in report.findings(runs, rows, None) if f.figures == "8"]
     assert figure8 and set(figure8) == {"N/A"}  # no FE cross-check given: not available, never passed
