@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import elevator_sway as es
-from elevator_sway import measures, rope
+from elevator_sway import measures, rope, sweep
+from elevator_sway.validation import findings
 from elevator_sway.validation.figures import stage_windows
 
 P = es.Parameters()
@@ -57,7 +58,7 @@ def test_rope_resonates_at_the_bottom_landing(parked):
     assert f1["middle"] * P.T1 > 2 and f1["top"] * P.T1 > 30
     amp = {k: np.abs(r["rope.y_mid"]).max() for k, r in parked.items()}
     assert amp["bottom"] > amp["middle"] > amp["top"]
-    assert amp["bottom"] > 4 * amp["middle"]  # 0.78 m against 0.13 m and 0.11 m
+    assert amp["bottom"] > findings.RESONANCE_FACTOR * max(amp["middle"], amp["top"])  # 0.78 m, 0.13 m, 0.11 m
 
 
 def test_steady_contact_force_follows_rope_except_in_the_upper_shaft(parked):
@@ -73,7 +74,8 @@ def test_steady_contact_force_follows_rope_except_in_the_upper_shaft(parked):
     assert relative > P.delta0  # 4.8 mm > 3.3 mm
     force = {k: measures.steady_force_amplitude(r, "UL") for k, r in parked.items()}
     rope_amp = {k: measures.steady_amplitude(r.time, r["rope.y_mid"], 60.0) for k, r in parked.items()}
-    assert force["bottom"] > 1.5 * force["middle"] and rope_amp["bottom"] > 4 * rope_amp["middle"]  # follows the rope
+    assert force["bottom"] > 1.5 * force["middle"]  # follows the rope between these two
+    assert rope_amp["bottom"] > findings.RESONANCE_FACTOR * rope_amp["middle"]
     assert force["top"] > force["bottom"]  # not the paper's ordering: lift-off in the upper shaft
     assert parked["top"]["shoe.F_UL"].min() == 0.0 and parked["top"]["plate.P_UL"].max() > 0.0
     assert parked["middle"]["shoe.F_UL"][parked["middle"].time > 60].min() > 0.0  # middle: rollers stay on
@@ -85,15 +87,10 @@ def test_early_contact_forces_are_high_because_the_car_lags_the_rails(parked):
     At the bottom the resonant rope keeps building up (beating), so there the
     late forces are as large as the early ones: pinned.
     """
-    def early_late(r):
-        t, f = measures.low_passed(r, "shoe.J_UL")
-        dev = np.abs(f - P.f0)
-        return dev[t < 20].max(), dev[t > 60].max()
-
     for name in ("middle", "top"):
-        early, late = early_late(parked[name])
-        assert early > 4 * late, (name, early, late)
-    early, late = early_late(parked["bottom"])
+        early, late = findings.early_late(parked[name], P.f0)
+        assert early > findings.EARLY_LATE_FACTOR * late, (name, early, late)
+    early, late = findings.early_late(parked["bottom"], P.f0)
     assert 0.7 < early / late < 1.3
 
 
@@ -104,20 +101,11 @@ def test_contact_force_during_travel_is_set_by_position_more_than_by_stage(table
     up, down = table2[(5, "up")], table2[(5, "down")]
     amp_up = [measures.steady_force_amplitude(up, "UL", w) for w in _stages(up)]
     amp_down = [measures.steady_force_amplitude(down, "UL", w) for w in _stages(down)]
-    assert amp_up[1] > 2 * amp_up[0]  # cruise > acceleration near the bottom (reproduced for the up run)
+    assert amp_up[1] > findings.STAGE_FACTOR * amp_up[0]  # cruise > acceleration near the bottom (the up run)
     assert amp_up[2] > amp_up[1]  # but arrival in the upper shaft dominates
     assert amp_down[0] > amp_down[1] > amp_down[2]  # down: departure from the upper shaft dominates
     # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 442 N vs 143 N
-    assert amp_up[1] > 2 * measures.steady_force_amplitude(parked["bottom"], "UL")
-
-
-def _cruise_spectrum(result, shoe="UL"):
-    _, cruise, _ = _stages(result)
-    t, f = measures.interval_mean_force(result, f"shoe.J_{shoe}")
-    m = (t >= cruise[0]) & (t <= cruise[1])
-    x = f[m] - f[m].mean()
-    window = np.hanning(x.size)
-    return np.fft.rfftfreq(x.size, np.median(np.diff(t))), np.abs(np.fft.rfft(x * window)) * 2 / window.sum()
+    assert amp_up[1] > findings.STAGE_FACTOR * measures.steady_force_amplitude(parked["bottom"], "UL")
 
 
 def test_parametric_component_at_v_over_l_span_is_real_but_small(table2):
@@ -130,11 +118,11 @@ def test_parametric_component_at_v_over_l_span_is_real_but_small(table2):
     is present, and small while only the rollers touch.
     """
     f_param = 5.0 / P.l_span
-    freq, still = _cruise_spectrum(es.simulate("up-5", es.Parameters(A_roof=0.0)))
+    freq, still = findings.cruise_spectrum(es.simulate("up-5", es.Parameters(A_roof=0.0)))
     assert abs(freq[np.argmax(still)] - f_param) < 0.05  # the strongest line is v / l_span
     line_still = still.max()
     assert 0.2 < line_still < 5.0  # newtons: small against the 120 N preload
-    freq, swayed = _cruise_spectrum(table2[(5, "up")])
+    freq, swayed = findings.cruise_spectrum(table2[(5, "up")])
     near = (freq > 0.9 * f_param) & (freq < 1.1 * f_param)
     line_sway = swayed[near].max()
     assert line_sway > 3 * line_still  # grows with the contact force
@@ -173,3 +161,27 @@ def test_peak_contact_force_and_plate_displacement_versus_speed(table2):
     # the converging plate impulse of the up runs follows the same rise and plateau
     impulse_up = [sum(np.diff(table2[(c, "up")][f"plate.J_{s}"]).sum() for s in measures.SHOES) for c in range(1, 11)]
     assert impulse_up[2] > 3 * impulse_up[0]
+
+
+# the report's verdict on each of the paper's findings, in the report's order: PASS where the tests above assert
+# the finding, FAIL where they pin a departure (the README's findings table says why), N/A for Figure 8 without
+# the OpenSees cross-check
+EXPECTED_VERDICTS = [("8", "N/A"), ("8", "N/A"), ("9-11", "PASS"), ("9", "FAIL"), ("10", "PASS"), ("11", "PASS"),
+                     ("9-11", "FAIL"), ("9-11", "FAIL"), ("12", "FAIL"), ("13", "PASS"), ("14", "PASS"),
+                     ("14", "PASS"), ("14", "PASS"), ("15", "FAIL"), ("15", "FAIL"), ("15", "FAIL"), ("15", "FAIL"),
+                     ("16", "PASS"), ("16", "FAIL"), ("17", "PASS"), ("17", "PASS"), ("17", "PASS"), ("18", "FAIL"),
+                     ("18", "FAIL"), ("19", "FAIL"), ("19", "FAIL")]
+
+
+def test_the_report_gives_the_verdicts_these_tests_assert_and_pin(parked, table2):
+    """The report's findings (validation/findings.py, the same criteria) on the same runs: reproduced where the tests
+    above assert, departures where they pin, each departure with its reason."""
+    runs = dict(parked, **{f"table2-{c}-{d}": r for (c, d), r in table2.items()})
+    runs["up-5"], runs["down-5"] = table2[(5, "up")], table2[(5, "down")]
+    runs["up-5 without sway"] = es.simulate("up-5", es.Parameters(A_roof=0.0))
+    rows = [dict(sweep.case_measures(table2[(c, d)]), experiment=f"table2-{c}-{d}") for c in range(1, 11)
+            for d in ("up", "down")]
+    found = findings.findings(runs, rows, None)
+    assert [(f.figures, f.status) for f in found] == EXPECTED_VERDICTS
+    assert all(f.reason for f in found if f.status != "PASS")
+
