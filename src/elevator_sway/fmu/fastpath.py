@@ -179,6 +179,13 @@ class ShimLink:
         lib.elevator_sway_shim_publish.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p,
                                                    ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p,
                                                    ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p]
+        try:
+            lib.elevator_sway_shim_publish_integers.restype = ctypes.c_int
+            lib.elevator_sway_shim_publish_integers.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p,
+                                                                ctypes.c_void_p]
+            self._integers = True
+        except AttributeError:  # an older shim: Integers and Booleans go through Python
+            self._integers = False
         self._lib, self.handle = lib, handle
         self._keep: tuple = ()
 
@@ -193,14 +200,16 @@ class ShimLink:
             self._lib.elevator_sway_shim_withdraw(self.handle)
 
     def publish(self, step_address: int, component, time: np.ndarray,
-                variables: list[tuple[int, np.ndarray, int, float | None, float | None, int]]) -> bool:
+                variables: list[tuple[int, np.ndarray, int, float | None, float | None, int]],
+                integers: list[tuple[int, np.ndarray, int]] = ()) -> bool:
         """Arm the fast path: the step function, the ``component`` whose ``table`` it steps, the time slot [s]
         and the variables.
 
         ``variables``: (value reference, array, index, lo, hi, flags) with :data:`SETTABLE`, :data:`LO_OPEN`,
-        :data:`HI_OPEN` in flags (lo/hi None = unbounded). The component and everything passed stay referenced
-        until the next publish. Returns False if the shim refused (too many variables); then calls go through
-        Python.
+        :data:`HI_OPEN` in flags (lo/hi None = unbounded). ``integers``: (value reference, int32 array, index) of
+        Integer and Boolean variables that fmi2GetInteger/fmi2GetBoolean may read there (read only). The component
+        and everything passed stay referenced until the next publish. Returns False if the shim refused (too many
+        variables); then calls go through Python.
         """
         if self.handle is None:
             return False
@@ -212,8 +221,14 @@ class ShimLink:
         hi = np.array([np.inf if v[4] is None else v[4] for v in variables], dtype=np.float64)
         flags = np.array([v[5] | (HAS_LO if v[3] is not None else 0) | (HAS_HI if v[4] is not None else 0)
                           for v in variables], dtype=np.int32)
-        self._keep = (component, table, time, vrs, addrs, lo, hi, flags, [v[1] for v in variables])
+        ivrs = np.array([v[0] for v in integers], dtype=np.uint32)
+        iaddrs = np.array([v[1].ctypes.data + 4 * v[2] for v in integers], dtype=np.int64)
+        self._keep = (component, table, time, vrs, addrs, lo, hi, flags, [v[1] for v in variables], ivrs, iaddrs,
+                      [v[1] for v in integers])
         ok = self._lib.elevator_sway_shim_publish(self.handle, step_address, table.ctypes.data, time.ctypes.data, n,
                                                   vrs.ctypes.data, addrs.ctypes.data, lo.ctypes.data, hi.ctypes.data,
                                                   flags.ctypes.data)
+        if ok == 1 and integers and self._integers:
+            self._lib.elevator_sway_shim_publish_integers(self.handle, len(integers), ivrs.ctypes.data,
+                                                          iaddrs.ctypes.data)
         return ok == 1

@@ -15,7 +15,8 @@
  *  3. The fast path (elevator_sway.fmu.fastpath): the Python slave publishes a compiled step function, its
  *     table of arrays and the addresses of its bound Real variables. While published and not failed, fmi2DoStep
  *     calls that function directly and fmi2GetReal / fmi2SetReal of those variables read and write them (with
- *     the variables' ranges checked); a step the function declines, a value out of range and every other call
+ *     the variables' ranges checked); the Real parameters, Integers and Booleans it publishes are read there too
+ *     (set in Python only); a step the function declines, a value out of range and every other call
  *     go to Python, which names what is wrong. The shim withdraws the fast path before every call that may
  *     rebuild the Python side (initialisation, reset, state restore, a step taken in Python, a setter taken
  *     in Python: a tunable parameter is applied by the next step, which then runs in Python).
@@ -85,6 +86,8 @@ typedef struct {
     int nvars;
     es_var vars[ES_MAX_VARS];
     int16_t slot[ES_MAX_VR]; /* value reference -> index into vars, -1 = not published */
+    int32_t* ints[ES_MAX_VARS]; /* Integer and Boolean variables, read only (Python keeps them current) */
+    int16_t islot[ES_MAX_VR]; /* value reference -> index into ints, -1 = not published */
 } Inst;
 
 static __thread Inst* es_claimable = NULL; /* the instance pythonfmu is constructing in this thread */
@@ -102,6 +105,7 @@ FMI2_Export int elevator_sway_shim_publish(void* handle, void* step, int64_t* ta
     for (int i = 0; i < n; ++i)
         if (vrs[i] >= ES_MAX_VR) return 0;
     memset(in->slot, 0xff, sizeof in->slot);
+    memset(in->islot, 0xff, sizeof in->islot);
     for (int i = 0; i < n; ++i) {
         in->vars[i].ptr = (double*)(intptr_t)addrs[i];
         in->vars[i].lo = lo[i];
@@ -114,6 +118,20 @@ FMI2_Export int elevator_sway_shim_publish(void* handle, void* step, int64_t* ta
     in->table = table;
     in->time = time;
     in->armed = 1;
+    return 1;
+}
+
+/* After elevator_sway_shim_publish: the Integer and Boolean variables fmi2GetInteger/fmi2GetBoolean may read. */
+FMI2_Export int elevator_sway_shim_publish_integers(void* handle, int n, const unsigned int* vrs, const int64_t* addrs)
+{
+    Inst* in = (Inst*)handle;
+    if (n < 0 || n > ES_MAX_VARS) return 0;
+    for (int i = 0; i < n; ++i)
+        if (vrs[i] >= ES_MAX_VR) return 0;
+    for (int i = 0; i < n; ++i) {
+        in->ints[i] = (int32_t*)(intptr_t)addrs[i];
+        in->islot[vrs[i]] = (int16_t)i;
+    }
     return 1;
 }
 
@@ -301,21 +319,30 @@ REBUILDS(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FWD(fmi2Terminate, (fmi2Component c), (c))
 /* The typed getters and setters with no variables do nothing: a master may call them every step with n = 0, which
  * in Python costs a round trip, and a setter would withdraw the fast path. */
-#define READS_N(NAME, T) \
+#define READS_N(NAME, T, FAST_PATH) \
     FMI2_Export fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, T v[]) { \
         static NAME##TYPE* f = NULL; if (!c) return fmi2Error; if (n == 0) return fmi2OK; \
+        Inst* in_ = (Inst*)c; \
+        FAST_PATH \
         if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
-        Inst* in_ = (Inst*)c; int before_ = in_->failed; \
+        int before_ = in_->failed; \
         return read_check(c, f(in_->real, vr, n, v), before_); }
+/* an Integer or Boolean read served from the published int32 values, when every one asked for is published */
+#define INTS_FAST \
+    if (in_->armed) { \
+        size_t i = 0; \
+        for (; i < n; ++i) { int k = vr[i] < ES_MAX_VR ? in_->islot[vr[i]] : -1; if (k < 0) break; } \
+        if (i == n) { for (i = 0; i < n; ++i) v[i] = *in_->ints[in_->islot[vr[i]]]; return fmi2OK; } \
+    }
 #define REBUILDS_N(NAME, T) \
     FMI2_Export fmi2Status NAME(fmi2Component c, const fmi2ValueReference vr[], size_t n, const T v[]) { \
         static NAME##TYPE* f = NULL; if (!c) return fmi2Error; if (n == 0) return fmi2OK; \
         ((Inst*)c)->armed = 0; \
         if (!f) { f = (NAME##TYPE*)sym(#NAME); } if (!f) return fmi2Error; \
         return failed_check(c, f(((Inst*)c)->real, vr, n, v)); }
-READS_N(fmi2GetInteger, fmi2Integer)
-READS_N(fmi2GetBoolean, fmi2Boolean)
-READS_N(fmi2GetString, fmi2String)
+READS_N(fmi2GetInteger, fmi2Integer, INTS_FAST)
+READS_N(fmi2GetBoolean, fmi2Boolean, INTS_FAST)
+READS_N(fmi2GetString, fmi2String, )
 REBUILDS_N(fmi2SetInteger, fmi2Integer)
 REBUILDS_N(fmi2SetBoolean, fmi2Boolean)
 REBUILDS_N(fmi2SetString, fmi2String)

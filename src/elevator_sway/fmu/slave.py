@@ -109,12 +109,15 @@ class VariableStore(MutableMapping):
     def __init__(self) -> None:
         self._plain: dict[str, Any] = {}
         self._bound: dict[str, tuple[np.ndarray, int]] = {}
+        self._kind: dict[str, type] = {}
 
-    def bind(self, name: str, array: np.ndarray, index: int) -> None:
-        """From now on the value of ``name`` is ``array[index]`` (the array's current value stands)."""
+    def bind(self, name: str, array: np.ndarray, index: int, kind: type = float) -> None:
+        """From now on the value of ``name`` is ``array[index]`` (the array's current value stands), read as
+        ``kind``."""
         if name not in self._plain:
             raise KeyError(name)
         self._bound[name] = (array, int(index))
+        self._kind[name] = kind
 
     def bound(self) -> dict[str, tuple[np.ndarray, int]]:
         """The bound variables: name -> (array, index)."""
@@ -122,7 +125,7 @@ class VariableStore(MutableMapping):
 
     def __getitem__(self, name: str) -> Any:
         b = self._bound.get(name)
-        return float(b[0][b[1]]) if b is not None else self._plain[name]
+        return self._kind[name](b[0][b[1]]) if b is not None else self._plain[name]
 
     def __setitem__(self, name: str, value: Any) -> None:
         b = self._bound.get(name)
@@ -169,6 +172,7 @@ class SafeSlave(Fmi2Slave):
         self._fast_logged = False
         self.retune_pending = False  # a tunable parameter changed since the last step
         self._parameter_array: np.ndarray | None = None  # the Real parameters' values once bound
+        self._integer_array: np.ndarray | None = None  # the Integers' and Booleans' values once bound
         self._rebuild_pending = False  # a fixed parameter changed in initialisation mode after a state restore
         self.terminated = False
         self.start_time = 0.0  # [s], of fmi2SetupExperiment
@@ -254,19 +258,27 @@ class SafeSlave(Fmi2Slave):
         if (not self._shim.active or step is None or not self.initialised or self.error is not None
                 or self.in_initialization or self.retune_pending):
             return
-        if self._parameter_array is None:  # the Real parameters, readable on the fast path too (a master that
-            # records every variable reads them every step); setting one still goes to Python
+        if self._parameter_array is None:  # the Real parameters, and every Integer and Boolean, readable on the
+            # fast path too (a master that records every variable reads them every step); setting one still goes to
+            # Python, which keeps these arrays up to date
             names = [n for n, spec in self.specs.items() if spec.causality == "parameter" and spec.kind is float]
             self._parameter_array = np.array([self.values[n] for n in names], dtype=np.float64)
             for i, n in enumerate(names):
                 self.values.bind(n, self._parameter_array, i)
-        variables = []
+            names = [n for n, spec in self.specs.items() if spec.kind in (int, bool)]
+            self._integer_array = np.array([int(self.values[n]) for n in names], dtype=np.int32)
+            for i, n in enumerate(names):
+                self.values.bind(n, self._integer_array, i, self.specs[n].kind)
+        variables, integers = [], []
         for name, (array, index) in self.values.bound().items():
+            if array.dtype == np.int32:
+                integers.append((self.value_references[name], array, index))
+                continue
             spec = self.specs[name]
             flags = ((SETTABLE if spec.causality == "input" else 0) | (LO_OPEN if spec.min_open else 0)
                      | (HI_OPEN if spec.max_open else 0))
             variables.append((self.value_references[name], array, index, spec.min, spec.max, flags))
-        if self._shim.publish(step, component, self._time, variables) and not self._fast_logged:
+        if self._shim.publish(step, component, self._time, variables, integers) and not self._fast_logged:
             self._fast_logged = True
             self.log(f"compiled fast path armed: fmi2DoStep and fmi2GetReal/SetReal of {len(variables)} variables "
                      "run without Python", Fmi2Status.ok, "logAll")
