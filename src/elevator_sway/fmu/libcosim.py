@@ -56,10 +56,13 @@ if job["columns"]:
     ex.add_observer(series)
     for comp, var in job["columns"]:
         series.start_time_series(slaves[comp], variables[comp][var][0], CosimVariableType.REAL)
+# the last-value observer reads every variable of every FMU at each step (Integers and Booleans through the
+# FMUs' Python): it joins for the last step only, where it gives the parameters the FMUs hold
+t1 = time.perf_counter()
+ok = n < 2 or ex.simulate_until(job["stop_ns"] - job["step_ns"])
 last = CosimObserver.create_last_value()
 ex.add_observer(last)
-t1 = time.perf_counter()
-ok = ex.simulate_until(job["stop_ns"])
+ok = ok and ex.step(1)
 t2 = time.perf_counter()
 status = ex.status()
 out = {"ok": bool(ok), "time_ns": int(status.current_time), "error_code": str(status.error_code),
