@@ -5,11 +5,11 @@ Runs stationary-bottom (120 s) and up-5 (46 s) at a 10 ms step in each master, a
 
 - fmpy: :func:`elevator_sway.fmu.master.cosimulate` in this process (the master adds next to nothing per step,
   so its time is the FMUs' own cost);
-- Ecos (``ecos simulate``, its process timed, loading included): with the runner's CSV of the 35 compared
+- Ecos (``ecos simulate``, its process timed, loading included): with the runner's CSV of the 31 compared
   columns (:func:`elevator_sway.fmu.ecos.run_ecos`), with no CSV (``--noCsv``), and with Ecos's default CSV of
-  every variable (105 columns: the Real parameters, Integers and Booleans too);
+  every variable (104 variables: the Real parameters, Integers and Booleans too);
 - libcosim (:func:`elevator_sway.fmu.libcosim.run_libcosim`, the simulation timed inside its process): with the
-  35 columns in a time-series observer, and with no observer;
+  31 columns in a time-series observer, and with no observer;
 - the C API host (``tests/minimal_host.py --ssp``, its process timed: Python ctypes calls per variable).
 
 Prints a table of wall times [s] and real-time factors; each master's own cost per step [us], (wall - its
@@ -92,13 +92,13 @@ def main(argv: list[str] | None = None) -> int:
                 keep("fmpy (in process)", time.perf_counter() - t0, float(np.abs(res["rope.y_mid"]).max()))
                 t0 = time.perf_counter()
                 out = run_ecos(ssp, name, stop, 0.01, work / "ecos")
-                keep("Ecos, runner (35-column CSV)", time.perf_counter() - t0,
+                keep("Ecos, runner (31-column CSV)", time.perf_counter() - t0,
                      float(np.abs(out["elevator::rope.y_mid"]).max()))
                 keep("Ecos --noCsv", _ecos_raw(ssp, stop, ["--noCsv", "--parameterSet", name], work / "raw"))
                 keep("Ecos, its default CSV (every variable)", _ecos_raw(ssp, stop, ["--parameterSet", name],
                                                                          work / "raw"))
                 out = run_libcosim(ssp, name, stop, workdir=work / "lc")
-                keep("libcosim, runner (35 columns), simulation only", float(out["wall_time"]),
+                keep("libcosim, runner (31 columns), simulation only", float(out["wall_time"]),
                      float(np.abs(out["elevator::rope.y_mid"]).max()))
                 out = run_libcosim(ssp, name, stop, columns=[], workdir=work / "lc")
                 keep("libcosim, no observer, simulation only", float(out["wall_time"]))
