@@ -27,6 +27,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .inputs import INPUT_OK, INPUTS, first_broken_input, input_error, input_limits
+
 __all__ = ["rope_tension", "transformed_coefficients", "rope_accelerations", "rope_force_on_car",
            "critical_speed", "string_frequencies", "rope_length_bounds_check"]
 
@@ -149,10 +151,11 @@ def string_frequencies(l: float, m_car: float, rho: float, g: float, n: int = 3)
 
 
 def rope_length_bounds_check(l, params) -> None:
-    """Raise ValueError naming ``drive.l`` if any rope length lies outside the hoistway [m]."""
-    arr = np.atleast_1d(np.asarray(l, dtype=float))
-    lo, hi = params.rope_length_min, params.rope_length_max
-    bad = np.flatnonzero(~np.isfinite(arr) | (arr < lo - 1e-9) | (arr > hi + 1e-9))
-    if bad.size:
-        raise ValueError(f"drive.l = {float(arr[bad[0]])!r} m is outside the hoistway: the rope length must lie in "
-                         f"[{lo:g}, {hi:g}] m (top landing to bottom landing)")
+    """Raise :class:`~elevator_sway.inputs.InputError` (a ValueError) naming ``drive.l`` if any rope length [m]
+    is not finite or lies outside the hoistway (the rule of :mod:`elevator_sway.inputs`)."""
+    arr = np.atleast_1d(np.asarray(l, dtype=float)).ravel()
+    rows = np.zeros((arr.size, len(INPUTS)))
+    rows[:, INPUTS.index("drive.l")] = arr
+    i, rule, column = first_broken_input(rows, *input_limits(params))
+    if rule != INPUT_OK:
+        raise input_error(rule, column, rows[i], params)

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from . import rope, system, zhai
+from .inputs import INPUT_OK, InputError, first_broken_input, input_error, input_limits, input_rule_broken
 from .parameters import ParameterError, Parameters
 from .profile import A_MAX_LIMIT
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
@@ -67,30 +68,15 @@ class DivergenceError(RuntimeError):
     """The integration became non-finite or left physical bounds (time step too large or unstable input)."""
 
 
-class InputError(ValueError):
-    """An input signal (sway, drive, actuator) that the model cannot accept; names the input."""
-
-
 def check_input_row(u, params: Parameters) -> None:
     """Raise :class:`InputError` naming the first of the inputs ``u`` (one row in the order of
-    :data:`elevator_sway.system.INPUTS`) that the model cannot take: not finite, a rope length outside the
-    hoistway, |a| >= g, or |v| at the rope's critical speed (the rules of :meth:`Solver._check_inputs` on one
-    row, with the values in full). Returns None if the row is acceptable."""
+    :data:`elevator_sway.system.INPUTS`) that the model cannot take (the rule of :mod:`elevator_sway.inputs`:
+    not finite, a rope length outside the hoistway, |a| >= g, or |v| at the rope's critical speed), with the
+    values in full. Returns None if the row is acceptable."""
     u = np.asarray(u, dtype=float).reshape(len(system.INPUTS))
-    for name, value in zip(system.INPUTS, u.tolist()):
-        if not math.isfinite(value):
-            raise InputError(f"{name} = {value!r} is not finite")
-    l, v, a, p = float(u[2]), float(u[3]), float(u[4]), params
-    l_lo, l_hi = p.rope_length_min, p.rope_length_max
-    if not l_lo - 1e-9 <= l <= l_hi + 1e-9:
-        raise InputError(f"drive.l = {l!r} m is outside the hoistway: the rope length must lie in "
-                         f"[{l_lo:g}, {l_hi:g}] m (top landing to bottom landing)")
-    if not abs(a) < p.g:
-        raise InputError(f"drive.a = {a!r} m/s2 is outside (-g, g) = (-{p.g}, {p.g}) m/s2")
-    v_crit = rope.critical_speed(l, a, p.m_car, p.rho, p.g)
-    if not abs(v) < v_crit:
-        raise InputError(f"drive.v = {v!r} m/s reaches the rope's critical speed {v_crit:.4g} m/s "
-                         "(MODEL.md §3 needs T - rho v^2 > 0)")
+    rule, column = input_rule_broken(u, *input_limits(params))
+    if rule != INPUT_OK:
+        raise input_error(rule, column, u, params)
 
 
 @njit(cache=True)
@@ -366,22 +352,11 @@ class Solver:
         return float(self.carry[K_T])
 
     def _check_inputs(self, t: np.ndarray, inp: np.ndarray) -> None:
-        bad = ~np.isfinite(inp)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
-            raise InputError(f"{system.INPUTS[j]} = {inp[i, j]} at t = {t[i]:.6g} s is not finite")
-        rope.rope_length_bounds_check(inp[:, 2], self.params)
-        p = self.params
-        a = inp[:, 4]
-        if np.any(np.abs(a) >= p.g):
-            i = int(np.argmax(np.abs(a) >= p.g))
-            raise InputError(f"drive.a = {a[i]:g} m/s2 at t = {t[i]:.6g} s is outside (-g, g) = (-{p.g}, {p.g}) m/s2 "
-                             "(at a >= g the rope goes slack; beyond -g no elevator drive goes)")
-        v_crit = np.sqrt((p.m_car + p.rho * inp[:, 2]) * (p.g - a) / p.rho)
-        if np.any(np.abs(inp[:, 3]) >= v_crit):
-            i = int(np.argmax(np.abs(inp[:, 3]) >= v_crit))
-            raise InputError(f"drive.v = {inp[i, 3]:g} m/s at t = {t[i]:.6g} s reaches the rope's critical speed "
-                             f"{v_crit[i]:.4g} m/s (MODEL.md §3 needs T - rho v^2 > 0)")
+        """Raise :class:`InputError` for the first input of the rows ``inp`` (at times ``t`` [s]) that breaks
+        the rule of :mod:`elevator_sway.inputs`."""
+        i, rule, column = first_broken_input(inp, *input_limits(self.params))
+        if rule != INPUT_OK:
+            raise input_error(rule, column, inp[i], self.params, float(t[i]))
 
     def _block_step(self, t_from: float, t_to: float, input_fn: InputFn) -> float:
         """The automatic step [s] for the block [t_from, t_to]: from the bound of the rope lengths it visits."""

@@ -25,13 +25,13 @@ from numba import njit
 
 from . import car, rail, rope, shoe
 from .building import mode_shape
+from .inputs import INPUTS
 from .parameters import Parameters
 
 __all__ = ["Model", "build_model", "with_feedback", "accelerations", "new_scratch", "Layout", "INPUTS", "SHOES",
            "static_equilibrium", "energy",
            "SHOE_FIELDS"]
 
-INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
 SHOES = ("UL", "UR", "LL", "LR")
 # columns of the per-shoe work array filled by accelerations()
 SHOE_FIELDS = ("delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",

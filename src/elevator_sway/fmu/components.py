@@ -19,6 +19,7 @@ import numpy as np
 
 from .. import rail, system
 from ..experiments import ParkedDrive
+from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
 from ..profile import PROFILE_TABLE_SIZE, Profile
 from ..solver import (
@@ -32,7 +33,6 @@ from ..solver import (
     InputError,
     Solver,
     automatic_dt,
-    check_input_row,
     stability_bound,
 )
 from . import kernels
@@ -144,17 +144,12 @@ class ElevatorComponent:
         return step
 
     def check_inputs(self, u) -> None:
-        """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take.
-
-        The compiled :func:`~elevator_sway.fmu.kernels.elevator_inputs_ok` judges (finite, inside the hoistway,
-        |a| < g, below the rope's critical speed); :func:`elevator_sway.solver.check_input_row`, the same rules
-        in Python, says which one an input breaks.
-        """
+        """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take (the
+        compiled rule of :mod:`elevator_sway.inputs`, which the compiled step applies too)."""
         u = np.asarray(u, dtype=float).reshape(7)
-        if kernels.elevator_inputs_ok(u, self.cfg):
-            return
-        check_input_row(u, self.params)
-        raise InputError(f"the inputs {u.tolist()} leave the model's range (refused by the compiled rule)")
+        rule, column = input_rule_broken(u, *input_limits(self.params))
+        if rule != INPUT_OK:
+            raise input_error(rule, column, u, self.params)
 
     def _raise_pending(self) -> None:
         status = self.work[kernels.W_STATUS]

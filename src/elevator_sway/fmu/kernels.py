@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
+from ..inputs import INPUT_OK, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..solver import K_DT, K_STEPS, K_T, K_T0, N_COLS, STATUS_OK, advance
 from .fastpath import (
@@ -68,20 +69,9 @@ def step_ok(t, h, now):
 
 @njit(cache=True)
 def elevator_inputs_ok(u, cfg):
-    """True when the inputs (7,) are ones the model takes (the rules of ElevatorComponent.check_inputs)."""
-    s = 0.0
-    for j in range(7):
-        s += u[j]
-    if not math.isfinite(s):
-        return False
-    if not (cfg[4] - 1e-9 <= u[_L] <= cfg[5] + 1e-9):
-        return False
-    g, rho, m_car = cfg[6], cfg[7], cfg[8]
-    if not abs(u[_A]) < g:
-        return False
-    if u[_V] * u[_V] * rho < (m_car + rho * u[_L]) * (g - u[_A]):
-        return True
-    return abs(u[_V]) < math.sqrt((m_car + rho * u[_L]) * (g - u[_A]) / rho)
+    """True when the inputs (7,) are ones the model takes (:func:`elevator_sway.inputs.input_rule_broken`)."""
+    rule, _ = input_rule_broken(u, cfg[4], cfg[5], cfg[6], cfg[7], cfg[8])
+    return rule == INPUT_OK
 
 
 @njit(cache=True)
