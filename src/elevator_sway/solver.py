@@ -28,6 +28,7 @@ from .profile import A_MAX_LIMIT
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
 
 __all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "check_input_row", "stability_bound", "automatic_dt",
+           "choose_dt",
            "advance"]
 
 COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"]
@@ -269,6 +270,20 @@ def automatic_dt(dt_max: float, output_interval: float, dt_cap: float, safety: f
     return output_interval / k
 
 
+def choose_dt(params: Parameters, bound: float, limiter: str, where: str = "of this run") -> float:
+    """The Zhai step [s] under the stability bound ``bound`` [s] (set by ``limiter``): with ``params.dt`` > 0
+    the largest output_interval / k not above dt, with dt = 0 :func:`automatic_dt`; the steps divide the output
+    interval, so the records stay on their grid. Raises ParameterError if a fixed dt exceeds the bound
+    (``where`` says for what, e.g. "at rope lengths [a, b] m")."""
+    if params.dt <= 0:
+        return automatic_dt(bound, params.output_interval, params.dt_cap)
+    if params.dt > bound:
+        raise ParameterError(
+            f"dt = {params.dt:g} s exceeds the stability bound {bound:.4g} s {where} (set by the {limiter}; "
+            f"MODEL.md §9): choose dt <= {bound:.4g} s, or dt = 0 (automatic)")
+    return params.output_interval / math.ceil(params.output_interval / params.dt - 1e-9)
+
+
 class Solver:
     """Integrates the coupled model from a parked, preloaded equilibrium at rope length ``l0`` [m].
 
@@ -303,18 +318,11 @@ class Solver:
                 f"the stability bound of these parameters is {self.dt_max:.3g} s (set by the {self.dt_limiter}), "
                 f"below {MIN_STABLE_DT:g} s: the system is too stiff to integrate in reasonable time; check "
                 "rho_rope, n_rope_segments, k_cr, the rail parameters and the rope lengths")
-        if params.dt > self.dt_max:
-            raise ParameterError(
-                f"dt = {params.dt:g} s exceeds the stability bound {self.dt_max:.4g} s of this run "
-                f"(set by the {self.dt_limiter}; MODEL.md §9): choose dt <= {self.dt_max:.4g} s, or dt = 0 (automatic)")
-        if params.dt > 0:
-            k = math.ceil(params.output_interval / params.dt - 1e-9)
-            self.dt = params.output_interval / k
-            if abs(self.dt - params.dt) > 1e-12 * params.dt:
-                warnings.warn(f"dt = {params.dt:g} s does not divide output_interval = {params.output_interval:g} s; "
-                              f"using dt = {self.dt:.6g} s (output_interval / {k})", stacklevel=2)
-        else:
-            self.dt = automatic_dt(self.dt_max, params.output_interval, params.dt_cap)
+        self.dt = choose_dt(params, self.dt_max, self.dt_limiter)
+        if params.dt > 0 and abs(self.dt - params.dt) > 1e-12 * params.dt:
+            warnings.warn(f"dt = {params.dt:g} s does not divide output_interval = {params.output_interval:g} s; "
+                          f"using dt = {self.dt:.6g} s (output_interval / {round(params.output_interval / self.dt)})",
+                          stacklevel=2)
         self.adaptive = params.dt == 0
         self.t_start = t0
         first_dt = self.dt
@@ -368,8 +376,8 @@ class Solver:
         margin = 0.5 * p.output_interval * float(np.max(np.abs(np.diff(l)), initial=0.0)) / (t[1] - t[0])
         lo = max(p.rope_length_min, float(l.min()) - margin)
         hi = min(p.rope_length_max, float(l.max()) + margin)
-        bound, _ = stability_bound(p, self.model, lo, hi, min(float(a.min()), -A_MAX_LIMIT))
-        return automatic_dt(bound, p.output_interval, p.dt_cap)
+        bound, limiter = stability_bound(p, self.model, lo, hi, min(float(a.min()), -A_MAX_LIMIT))
+        return choose_dt(p, bound, limiter)  # (dt = 0 here: the automatic step)
 
     def run(self, t_end: float, input_fn: InputFn, chunk_steps: int = 4000, on_chunk=None) -> np.ndarray:
         """Advance to ``t_end`` [s]; returns the records (rows of :data:`COLUMNS`) after the current time.

@@ -32,7 +32,7 @@ from ..solver import (
     DivergenceError,
     InputError,
     Solver,
-    automatic_dt,
+    choose_dt,
     stability_bound,
 )
 from . import kernels
@@ -125,17 +125,8 @@ class ElevatorComponent:
         min(dt_cap, 0.9 x the stability bound) (dt = 0), so that a communication step that is a multiple of
         the output interval takes the monolithic run's steps. A fixed dt above the bound raises ParameterError.
         """
-        p = self.params
-        bound, limiter = stability_bound(p, self.solver.model, lo, hi, a_min)
-        if p.dt > 0:
-            if p.dt > bound:
-                raise ParameterError(
-                    f"dt = {p.dt:g} s exceeds the stability bound {bound:.4g} s at rope lengths "
-                    f"[{lo:g}, {hi:g}] m (set by the {limiter}; MODEL.md §9): choose dt <= {bound:.4g} s, "
-                    "or dt = 0 (automatic)")
-            step = p.output_interval / math.ceil(p.output_interval / p.dt - 1e-9)
-        else:
-            step = automatic_dt(bound, p.output_interval, p.dt_cap)
+        bound, limiter = stability_bound(self.params, self.solver.model, lo, hi, a_min)
+        step = choose_dt(self.params, bound, limiter, f"at rope lengths [{lo:g}, {hi:g}] m")
         n = int(self.work[kernels.W_N_DT])
         if n >= self.DT_CAPACITY:
             n = 0
