@@ -94,40 +94,40 @@ def test_an_unset_drive_l_follows_the_parameters_that_place_the_landings(fmu_dir
             e.initialise(0.0, {"h_T": 2.0, "drive.l": 167.4})
 
 
-def _fmpy(built, name, tmp_path):
+def _fmpy(built, name, tmp_path, duration):
     from elevator_sway.fmu.master import cosimulate_to_csv
 
     path = tmp_path / "fmpy.csv"
     kwargs = {} if name is None else {"scenario": name}  # the default: cosimulate's
-    cosimulate_to_csv(path, duration=DURATION[name or "stationary-bottom"], fmu_dir=built / "fmu", progress=False,
+    cosimulate_to_csv(path, duration=duration, fmu_dir=built / "fmu", progress=False,
                       **kwargs)
     data = np.loadtxt(path, delimiter=",", skiprows=1)
     header = path.read_text().split("\n", 1)[0].split(",")
     return {h: data[:, i] for i, h in enumerate(header)}, 1e-8  # %.9g
 
 
-def _ecos(built, name, tmp_path):
+def _ecos(built, name, tmp_path, duration):
     pytest.importorskip("ecospy")
     from elevator_sway.fmu.ecos import run_ecos
 
-    out = run_ecos(_ssp(built, name), name, DURATION[name or "stationary-bottom"], 0.01, tmp_path)
+    out = run_ecos(_ssp(built, name), name, duration, 0.01, tmp_path)
     return {k.split("::")[-1]: v for k, v in out.items()}, 6e-6  # 6 decimals
 
 
-def _libcosim(built, name, tmp_path):
+def _libcosim(built, name, tmp_path, duration):
     pytest.importorskip("libcosimpy")
     from elevator_sway.fmu.libcosim import run_libcosim
 
-    out = run_libcosim(_ssp(built, name), None, DURATION[name or "stationary-bottom"], workdir=tmp_path)
+    out = run_libcosim(_ssp(built, name), None, duration, workdir=tmp_path)
     source = {"building::y_roof": "building.y_roof", "building::v_roof": "building.v_roof", "drive::l": "drive.l",
               "drive::v": "drive.v", "drive::a": "drive.a"}
     return {source.get(k, k.split("::")[-1]): v for k, v in out.items()}, 1e-9  # all digits; its times in ns
 
 
-def _capi(built, name, tmp_path):
+def _capi(built, name, tmp_path, duration):
     path = tmp_path / "capi.csv"
     r = subprocess.run([sys.executable, str(Path(__file__).with_name("minimal_host.py")), "--ssp",
-                        str(_ssp(built, name)), str(DURATION[name or "stationary-bottom"]), str(path)],
+                        str(_ssp(built, name)), str(duration), str(path)],
                        capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     assert f"applied: {name or 'stationary-bottom'} ;" in r.stdout
@@ -141,7 +141,7 @@ def _capi(built, name, tmp_path):
 def test_every_master_gives_the_fmpy_masters_numbers(built, tmp_path, master, name):
     ref = cosimulate(name or "stationary-bottom", duration=DURATION[name or "stationary-bottom"],
                      fmu_dir=built / "fmu", progress=False)
-    out, tol = master(built, name, tmp_path)
+    out, tol = master(built, name, tmp_path, DURATION[name or "stationary-bottom"])
     assert out["time"].shape == ref.time.shape and np.allclose(out["time"], ref.time, rtol=0, atol=1e-9)
     for col in COLUMNS[1:]:
         scale = max(1.0, np.abs(ref[col]).max())
@@ -224,3 +224,19 @@ def test_libcosim_surfaces_an_fmu_error(built, tmp_path):
     log: list[str] = []
     with pytest.raises(LibcosimError, match=r"k_sr = -1.0 N/m is outside its range"):
         run_libcosim(ssp, None, 1.0, workdir=tmp_path, log=log, log_level="INFO")
+
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["stationary-bottom", "up-5"])
+def test_the_four_masters_agree_over_the_whole_experiment(built, tmp_path, name):
+    # the whole 120 s / 46 s: the peak rope midpoint of every master equals the fmpy master's to Ecos's 6 decimals
+    # (measured: 0.777947 m and 0.494279 m in all four, benchmarks/bench_masters.py)
+    from elevator_sway.experiments import experiment
+
+    ref = cosimulate(name, fmu_dir=built / "fmu", progress=False)
+    peak = np.abs(ref["rope.y_mid"]).max()
+    for master in (_ecos, _libcosim, _capi):
+        out, _ = master(built, None if name == "stationary-bottom" else name, tmp_path, experiment(name).duration)
+        assert out["time"][-1] == pytest.approx(experiment(name).duration)
+        assert np.abs(out["rope.y_mid"]).max() == pytest.approx(peak, abs=1e-6), master.__name__
