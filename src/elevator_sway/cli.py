@@ -266,9 +266,29 @@ def _cmd_modes(args: argparse.Namespace) -> int:
     for k, m in enumerate(modes[:args.count], start=1):
         print(f"{k:>3} {m.frequency:>10.4f} {m.damping:>8.4f} {100 * m.rope:>5.1f}% {100 * m.car_y:>5.1f}% "
               f"{100 * m.car_theta:>5.1f}% {100 * m.rail:>5.1f}%  {m.dominant}")
-    if args.npz:
-        lin.save_npz(args.npz)
-        print(f"wrote the state-space model (A, B, C, D, names) to {args.npz}")
+    model, what = lin, f"the full state-space model ({lin.A.shape[0]} states)"
+    if args.reduce is not None or args.tol is not None:
+        from . import reduction
+
+        if args.tol is not None and args.method != "modal":
+            raise ParameterError("--tol chooses the size of a modal truncation; with --method balanced give --reduce N")
+        model = (reduction.reduce(lin, args.reduce, args.method) if args.tol is None
+                 else reduction.modal_truncation(lin, tol=args.tol))
+        red = model.info["reduction"]
+        err = red["error"]
+        what = f"the {args.method}-truncated model ({model.A.shape[0]} states)"
+        print(f"\nreduced to {model.A.shape[0]} states by {args.method} truncation; frequency-response error over "
+              f"{red['band'][0]:g}-{red['band'][1]:g} Hz, max |H_r - H| / max |H| per channel:")
+        outs, ins = err["channels"]
+        print(f"  {'output':<12}" + "".join(f"{n:>17}" for n in ins))
+        for o, name in enumerate(outs):
+            print(f"  {name:<12}" + "".join(f"{100 * e:>16.2f}%" for e in err["error"][o]))
+        if "bound" in red:
+            print(f"  Hankel-singular-value bound (channels scaled to unit peak): {100 * red['bound']:.3g} %")
+    for path, save in ((args.npz, model.save_npz), (args.mat, model.save_mat)):
+        if path:
+            save(path)
+            print(f"wrote {what} (A, B, C, D, names, units, operating point) to {path}")
     return 0
 
 
@@ -362,12 +382,21 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Linearise the coupled model at one car position (rope length --l or --landing, "
                                     "frozen speed --v) and list its modes: frequency, damping ratio and the share "
                                     "of kinetic energy in the rope, the car's translation and rotation, and the "
-                                    "rails; --npz writes the state-space matrices.")
+                                    "rails; --npz/--mat write the state-space matrices, --reduce N a reduced "
+                                    "model for controller design.")
     mo.add_argument("--l", type=float, help="rope length [m], e.g. 167.4 (the bottom landing); give --l or --landing")
     mo.add_argument("--landing", type=int, help="or: the landing the car is parked at")
     mo.add_argument("--v", type=float, default=0.0, help="frozen car speed [m/s], > 0 going down (default 0)")
     mo.add_argument("--count", type=int, default=15, help="how many modes to list (default 15)")
-    mo.add_argument("--npz", help="also write the state-space model (A, B, C, D, names) to this .npz file")
+    mo.add_argument("--npz", help="also write the state-space model (A, B, C, D, names, units) to this .npz file")
+    mo.add_argument("--mat", help="also write it to this MATLAB .mat file")
+    mo.add_argument("--reduce", type=int, metavar="N",
+                    help="write a reduced model of N states instead (its frequency-response error is printed)")
+    mo.add_argument("--tol", type=float, metavar="E",
+                    help="or: the smallest modal truncation whose error is at most E (e.g. 0.02 for 2 %%)")
+    mo.add_argument("--method", choices=("modal", "balanced"), default="modal",
+                    help="reduction: modal truncation with static correction (default) or balanced truncation "
+                         "(needs slycot: pip install 'elevator-sway[control]')")
     mo.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a parameter (repeatable)")
     mo.set_defaults(func=_cmd_modes)
     rm = sub.add_parser("resonance-map", help="natural frequencies and responses along the hoistway, safe landings",

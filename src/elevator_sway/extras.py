@@ -14,7 +14,7 @@ EXIT_MISSING = 5
 """Exit status of a command whose optional package is not installed."""
 
 EXTRA_OF = {"fmpy": "fmu", "pythonfmu": "fmu", "ecospy": "ecos", "pyfunnel": "validate", "openseespy": "validate",
-            "pandas": "pandas"}
+            "pandas": "pandas", "slycot": "control"}
 """Importable top-level name -> the pip extra of elevator-sway that installs it (see pyproject.toml)."""
 
 

@@ -31,8 +31,8 @@ from .parameters import Parameters
 from .system import S_FORCE
 
 __all__ = ["linearize", "LinearModel", "SecondOrderModel", "linear_model", "second_order_model", "reduced_model",
-           "modal_analysis", "Mode", "control_name", "signal_index", "INPUT_SIGNALS", "OUTPUT_SIGNALS", "INPUT_NAMES",
-           "OUTPUT_NAMES", "INPUT_UNITS", "OUTPUT_UNITS"]
+           "modal_analysis", "Mode", "single_blas_thread", "control_name", "signal_index", "INPUT_SIGNALS",
+           "OUTPUT_SIGNALS", "INPUT_NAMES", "OUTPUT_NAMES", "INPUT_UNITS", "OUTPUT_UNITS"]
 
 
 def control_name(signal: str) -> str:
@@ -304,12 +304,21 @@ class Mode:
         return max(parts, key=parts.get)
 
 
+def single_blas_thread():
+    """A context with one BLAS thread: dense eigenproblems of this size gain little from threads and lose many
+    times over when they contend for a busy machine's cores (2-core machines)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def modal_analysis(lin: LinearModel) -> list[Mode]:
     """Natural frequencies, damping ratios and kinetic-energy shares of the modes, sorted by frequency.
 
     One entry per complex-conjugate pair (overdamped real modes are left out).
     """
-    lam, vecs = np.linalg.eig(lin.A)
+    with single_blas_thread():
+        lam, vecs = np.linalg.eig(lin.A)
     model, lay = lin.info["model"], lin.info["layout"]
     n = lin.A.shape[0] // 2
     h = 1.0 / model.n_seg

@@ -76,16 +76,9 @@ def position_modes(params: Parameters, l: float) -> PositionModes:
         direct=red.D, input_rate=phi.T @ (mass[:, None] * red.G))
 
 
-def _single_blas_thread():
-    """Small dense problems run far faster on one BLAS thread than on several that contend (2-core machines)."""
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
-
-
 def frequency_map(params: Parameters, rope_lengths, n_modes: int = 8) -> tuple[np.ndarray, list[PositionModes]]:
     """Lowest ``n_modes`` natural frequencies [Hz] at each rope length: array (len(rope_lengths), n_modes)."""
-    with _single_blas_thread():
+    with linear.single_blas_thread():
         per = [position_modes(params, float(l)) for l in rope_lengths]
     return np.array([pm.frequency[:n_modes] for pm in per]), per
 
