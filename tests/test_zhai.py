@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from elevator_sway.zhai import amplification, crossing_fraction, integrate, predict, stability_limit
+from elevator_sway.zhai import MAX_SPLITS, amplification, crossing_fraction, integrate, predict, stability_limit
 
 # ------------------------------------------------------------------------------------------- helpers
 
@@ -397,3 +397,22 @@ def test_tabulated_split_limits_match_the_scan():
 
     for (psi, phi, power), value in SPLIT_LIMITS.items():
         assert _split_limit_scan(psi, phi, power) == pytest.approx(value, abs=1e-9)
+
+
+def test_a_step_is_split_at_most_max_splits_times():
+    """The split loop caps the splits of one step (the rule of the compiled solver, zhai.accept_split): with
+    breakpoints every 20 mm and a step that travels up to 0.2 m, a step would split some ten times; it
+    splits MAX_SPLITS times and takes the rest whole."""
+    dt, times = 0.2, []
+
+    def accel(t, x, v):
+        times.append(t)
+        return -x
+
+    thresholds = np.linspace(-1.0, 1.0, 101)
+    t, x, v = integrate(accel, 1.0, 0.0, 20 * dt, dt, breakpoints=lambda x: x[0] - thresholds)
+    per_step = np.bincount(np.minimum(np.ceil(np.array(times[1:]) / dt - 1e-9).astype(int) - 1, len(t) - 2))
+    assert per_step.max() == MAX_SPLITS + 1 and per_step.sum() == len(times) - 1
+    assert per_step.min() >= 1
+    # the capped run still follows the oscillator (second order between the breakpoints)
+    assert abs(x[-1, 0] - math.cos(t[-1])) < 5e-2

@@ -168,7 +168,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
                 a1 = zhai.crossing_fraction(carry[K_DMOLD + s], shoes_new[s, S_MODAL], shoes_new[s, S_LIFT])
                 a2 = zhai.crossing_fraction(carry[K_DMOLD + s], shoes_new[s, S_MODAL], shoes_new[s, S_PLATE])
                 alpha = min(alpha, a1, a2)
-            if alpha < 1.0 and n_split < 4 and alpha * h > split_min * dt and (1.0 - alpha) * h > split_min * dt:
+            if zhai.accept_split(alpha, h, dt, n_split, split_min):
                 h = alpha * h
                 r = zhai.step_weight(h, carry[K_DTPREV], ratio_power)
                 zhai.predict(X, V, A, A_prev, h, r, psi, phi, Xn, Vn)
@@ -188,9 +188,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
             A_prev, A, An = A, An, A_prev
             shoes, shoes_new = shoes_new, shoes
             carry[K_DTPREV] = h
-            done += h / dt
-            if done > 1.0 - 1e-12:
-                done = 1.0
+            done = zhai.fraction_done(done, h, dt)
         carry[K_STEPS] += 1.0
         carry[K_NSTEPS] += 1.0
         carry[K_T] = carry[K_T0] + carry[K_STEPS] * dt

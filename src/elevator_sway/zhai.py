@@ -26,9 +26,10 @@ impulse error of an impact oscillator several-fold and an undamped coupled run
 with ~800 splits drifts 1.5 % in energy; with r, splitting makes the impact
 worse and the same coupled run drifts 8.6 %. Both reduce to Zhai at r = 1.
 
-:func:`predict` is the compiled primitive the coupled solver uses;
-:func:`integrate` is a plain-Python driver for any ``accel(t, x, v)``, used to
-test the scheme itself.
+:func:`predict`, :func:`accept_split` and :func:`fraction_done` are the compiled
+primitives of the coupled solver's split loop (:func:`elevator_sway.solver.advance`);
+:func:`integrate` runs the same loop with the same primitives in plain Python for
+any ``accel(t, x, v)``, so the scheme's tests exercise the rules production runs.
 """
 from __future__ import annotations
 
@@ -38,7 +39,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["predict", "step_weight", "crossing_fraction", "stability_limit", "split_stability_limit", "integrate",
+__all__ = ["predict", "step_weight", "crossing_fraction", "accept_split", "fraction_done", "MAX_SPLITS",
+           "stability_limit", "split_stability_limit", "integrate",
            "amplification", "split_pattern_growth"]
 
 
@@ -61,6 +63,25 @@ def predict(X, V, A, A_prev, dt, r, psi, phi, X_out, V_out):
     for i in range(X.size):
         X_out[i] = X[i] + V[i] * dt + cx_now * A[i] - cx_old * A_prev[i]
         V_out[i] = V[i] + cv_now * A[i] - cv_old * A_prev[i]
+
+
+MAX_SPLITS = 4
+"""Splits of one step at most: a step that meets more breakpoints takes its rest whole."""
+
+
+@njit(cache=True, inline='always')
+def accept_split(alpha, h, dt, n_split, split_min):
+    """True if a (sub)step of length ``h`` [s] of the step ``dt`` [s] is split at the crossing fraction ``alpha``:
+    a crossing inside it, fewer than :data:`MAX_SPLITS` splits of this step so far, and both parts longer than
+    ``split_min`` dt."""
+    return alpha < 1.0 and n_split < MAX_SPLITS and alpha * h > split_min * dt and (1.0 - alpha) * h > split_min * dt
+
+
+@njit(cache=True, inline='always')
+def fraction_done(done, h, dt):
+    """The fraction of the step ``dt`` taken after a further (sub)step ``h`` [s] (1 within 1e-12)."""
+    done += h / dt
+    return 1.0 if done > 1.0 - 1e-12 else done
 
 
 @njit(cache=True)
@@ -195,24 +216,25 @@ def integrate(accel, x0, v0, t_end: float, dt: float, psi: float = 0.5, phi: flo
     xn, vn = np.empty_like(x), np.empty_like(v)
     t = 0.0
     for k in range(n):
-        remaining = dt
-        while remaining > 0:
-            h = remaining
+        # the split loop of elevator_sway.solver.advance, with the same rules (accept_split, fraction_done)
+        done = 0.0
+        n_split = 0
+        while done < 1.0:
+            h = (1.0 - done) * dt
             predict(x, v, a, a_prev, h, step_weight(h, dt_prev, ratio_power), psi, phi, xn, vn)
             if breakpoints is not None:
                 g0, g1 = np.atleast_1d(breakpoints(x)), np.atleast_1d(breakpoints(xn))
                 alpha = min([crossing_fraction(p, q, 0.0) for p, q in zip(g0, g1)] + [1.0])
-                if split_min * dt < alpha * h < h - split_min * dt:
+                if accept_split(alpha, h, dt, n_split, split_min):
                     h = alpha * h
                     predict(x, v, a, a_prev, h, step_weight(h, dt_prev, ratio_power), psi, phi, xn, vn)
+                    n_split += 1
             an = np.asarray(accel(t + h, xn, vn), dtype=float)
             a_prev, a = a, an
             x, v = xn.copy(), vn.copy()
             dt_prev = h
             t += h
-            remaining -= h
-            if remaining < 1e-12 * dt:
-                remaining = 0.0
+            done = fraction_done(done, h, dt)
         t = (k + 1) * dt
         ts.append(t)
         xs.append(x.copy())
