@@ -25,6 +25,7 @@ from . import rope, system, zhai
 from .inputs import INPUT_OK, InputError, first_broken_input, input_error, input_limits, input_rule_broken
 from .parameters import ParameterError, Parameters
 from .profile import A_MAX_LIMIT
+from .slots import indices, offsets
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
 
 __all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "check_input_row", "stability_bound", "automatic_dt",
@@ -42,16 +43,30 @@ sheave [N], rope pull on the car [N], cumulative impulses of F and P [N.s], cumu
 UNITS = (["s", "m", "m", "rad", "m/s2"] + ["N"] * 8 + ["m"] * 4 + ["m", "m/s", "m/s2", "m", "N", "N"]
          + ["N.s"] * 8 + ["1"])
 N_COLS = len(COLUMNS)
-_C_F, _C_P, _C_GAP, _C_L, _C_JF, _C_JP = 5, 9, 13, 17, 23, 27
+# the columns by name; each per-shoe quantity is the first of four (UL, UR, LL, LR)
+C_TIME, C_ROPE_MID, C_CAR_Y, C_THETA, C_CAR_A, C_L, C_V, C_A, C_Y_ROOF, C_T_TOP, C_F_ROPE, C_SPLITS = indices(
+    COLUMNS, "time", "rope.y_mid", "car.y", "car.theta", "car.a_y", "drive.l", "drive.v", "drive.a",
+    "building.y_roof", "rope.T_top", "rope.F_car", "solver.splits")
+C_F, C_P, C_GAP, C_JF, C_JP = indices(COLUMNS, "shoe.F_UL", "plate.P_UL", "plate.gap_UL", "shoe.J_UL", "plate.J_UL")
+I_Y_ROOF, I_L, I_V, I_A = indices(system.INPUTS, "building.y_roof", "drive.l", "drive.v", "drive.a")
 
-# carry vector: values that live across steps besides X, V, A, A_prev
-# time is origin + steps * dt (an integer count, so a run split into pieces is bit-identical to one run)
-K_T, K_DTPREV, K_SPLITS, K_STEPS = 0, 1, 2, 3
-K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD = 4, 8, 12, 16, 20
-K_T0 = 24  # time origin of the current block of equal steps
-K_DT = 25  # step of the current block
-K_NSTEPS = 26  # full steps taken since the start (all blocks)
-CARRY_SIZE = 27
+CARRY_FIELDS = (
+    ("t", 1),          # time: origin + steps * dt (an integer count: a run split into pieces is one run, bit for bit)
+    ("dt_prev", 1),    # length of the last (sub)step [s]
+    ("splits", 1),     # breakpoint splits so far
+    ("steps", 1),      # full steps of the current block
+    ("F_prev", 4),     # shoe forces after the last (sub)step [N]
+    ("P_prev", 4),     # plate forces after the last (sub)step [N]
+    ("J_F", 4),        # cumulative impulse of the shoe forces [N.s]
+    ("J_P", 4),        # cumulative impulse of the plate forces [N.s]
+    ("delta_modal_old", 4),  # the shoes' modal approach after the last (sub)step [m] (breakpoint crossings)
+    ("t0", 1),         # time origin of the current block of equal steps [s]
+    ("dt", 1),         # step of the current block [s]
+    ("n_steps", 1),    # full steps taken since the start (all blocks)
+)
+"""The carry vector: values that live across steps besides X, V, A, A_prev (name, size), in this order."""
+(K_T, K_DTPREV, K_SPLITS, K_STEPS, K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD, K_T0, K_DT, K_NSTEPS,
+ CARRY_SIZE) = offsets(CARRY_FIELDS)
 
 MIN_STABLE_DT = 1e-6
 """A stability bound below this [s] means parameters far outside any elevator: refused, not ground through."""
@@ -89,27 +104,27 @@ def _input_at(inputs, k, frac, out):
 @njit(cache=True)
 def _record(row, t, X, A, inp, shoes, F_rope, carry, model):
     N = model.n_seg
-    row[0] = t
+    row[C_TIME] = t
     if N % 2 == 0:
-        row[1] = X[N // 2 - 1]
+        row[C_ROPE_MID] = X[N // 2 - 1]
     else:
-        row[1] = 0.5 * (X[N // 2 - 1] + X[N // 2])
-    row[2] = X[N - 1]
-    row[3] = X[N]
-    row[4] = A[N - 1]
+        row[C_ROPE_MID] = 0.5 * (X[N // 2 - 1] + X[N // 2])
+    row[C_CAR_Y] = X[N - 1]
+    row[C_THETA] = X[N]
+    row[C_CAR_A] = A[N - 1]
     for k in range(4):
-        row[_C_F + k] = shoes[k, S_FORCE]
-        row[_C_P + k] = shoes[k, S_P]
-        row[_C_GAP + k] = model.d0 - shoes[k, S_DELTA]
-        row[_C_JF + k] = carry[K_JF + k]
-        row[_C_JP + k] = carry[K_JP + k]
-    row[_C_L] = inp[2]
-    row[_C_L + 1] = inp[3]
-    row[_C_L + 2] = inp[4]
-    row[_C_L + 3] = inp[0]
-    row[_C_L + 4] = (model.m_car + model.rho * inp[2]) * (model.g - inp[4])
-    row[_C_L + 5] = F_rope
-    row[N_COLS - 1] = carry[K_SPLITS]
+        row[C_F + k] = shoes[k, S_FORCE]
+        row[C_P + k] = shoes[k, S_P]
+        row[C_GAP + k] = model.d0 - shoes[k, S_DELTA]
+        row[C_JF + k] = carry[K_JF + k]
+        row[C_JP + k] = carry[K_JP + k]
+    row[C_L] = inp[I_L]
+    row[C_V] = inp[I_V]
+    row[C_A] = inp[I_A]
+    row[C_Y_ROOF] = inp[I_Y_ROOF]
+    row[C_T_TOP] = (model.m_car + model.rho * inp[I_L]) * (model.g - inp[I_A])
+    row[C_F_ROPE] = F_rope
+    row[C_SPLITS] = carry[K_SPLITS]
 
 
 @njit(cache=True)
@@ -193,7 +208,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
         carry[K_NSTEPS] += 1.0
         carry[K_T] = carry[K_T0] + carry[K_STEPS] * dt
         if (k + 1) % record_every == 0:
-            status = _check(X, model, inputs[k + 1, 0])
+            status = _check(X, model, inputs[k + 1, I_Y_ROOF])
             if status != STATUS_OK:
                 break
             _record(records[n_rec], carry[K_T], X, A, inputs[k + 1], shoes, F_rope, carry, model)
@@ -330,7 +345,11 @@ class Solver:
         self.V = np.zeros_like(self.X)
         self.A = np.zeros_like(self.X)
         self.shoes = np.zeros((4, len(system.SHOE_FIELDS)))
-        inp = np.array([0.0, 0.0, l0, 0.0, 0.0, 0.0, 0.0]) if inputs0 is None else np.asarray(inputs0, float)
+        if inputs0 is None:
+            inp = np.zeros(len(system.INPUTS))
+            inp[I_L] = l0
+        else:
+            inp = np.asarray(inputs0, float)
         self._check_inputs(np.array([t0]), inp[None, :])
         try:
             F_rope = system.accelerations(self.X, self.V, inp, self.model, *system.new_scratch(self.model.n_modes),
@@ -370,7 +389,7 @@ class Solver:
         t = np.linspace(t_from, t_to, max(2, int(round((t_to - t_from) / p.output_interval)) + 1))
         inputs = np.asarray(input_fn(t), dtype=float)
         self._check_inputs(t, inputs)  # names a bad input before it can shape the step
-        l, a = inputs[:, 2], inputs[:, 4]
+        l, a = inputs[:, I_L], inputs[:, I_A]
         margin = 0.5 * p.output_interval * float(np.max(np.abs(np.diff(l)), initial=0.0)) / (t[1] - t[0])
         lo = max(p.rope_length_min, float(l.min()) - margin)
         hi = min(p.rope_length_max, float(l.max()) + margin)

@@ -27,6 +27,7 @@ from . import car, rail, rope, shoe
 from .building import mode_shape
 from .inputs import INPUTS
 from .parameters import Parameters
+from .slots import indices
 
 __all__ = ["Model", "build_model", "with_feedback", "accelerations", "new_scratch", "Layout", "INPUTS", "SHOES",
            "static_equilibrium", "energy",
@@ -36,7 +37,9 @@ SHOES = ("UL", "UR", "LL", "LR")
 # columns of the per-shoe work array filled by accelerations()
 SHOE_FIELDS = ("delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
                "residual_flexibility", "residual_cross_flexibility")
-S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R, S_RC = range(9)
+S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R, S_RC = indices(
+    SHOE_FIELDS, "delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
+    "residual_flexibility", "residual_cross_flexibility")
 
 
 class Model(NamedTuple):

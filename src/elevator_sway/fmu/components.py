@@ -22,6 +22,7 @@ from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
 from ..profile import PROFILE_TABLE_SIZE, Profile
+from ..slots import indices
 from ..solver import (
     COLUMNS,
     K_DMOLD,
@@ -42,8 +43,7 @@ from .kernels import dt_key
 __all__ = ["check_step", "FIXED_PARAMETERS", "RAIL_PARAMETERS", "ElevatorComponent", "BuildingComponent",
            "DriveComponent", "ELEVATOR_OUTPUTS", "CUBIC_PARTICIPATION"]
 
-# inputs in the order of system.INPUTS
-_L, _V, _A = 2, 3, 4
+_L, _V, _A = indices(system.INPUTS, "drive.l", "drive.v", "drive.a")
 
 ELEVATOR_OUTPUTS = [c for c in COLUMNS if c not in ("time", "drive.l", "drive.v", "drive.a", "building.y_roof")]
 """Output columns of the elevator component (the recorded columns less time and the echoed inputs)."""
@@ -89,17 +89,21 @@ class ElevatorComponent:
         self.u = u  # inputs given at the start of the next step
         self.reached = u.copy()  # input values at the current time, as the component used them
         self.row = self.solver.initial_record.copy()
-        self.cfg = np.array([params.zhai_psi, params.zhai_phi, params.zhai_split_min, params.zhai_ratio_power,
-                             *self._l_bounds, params.g, params.rho, params.m_car])
+        l_lo, l_hi, g, rho, m_car = input_limits(params)
+        cfg = {"psi": params.zhai_psi, "phi": params.zhai_phi, "split_min": params.zhai_split_min,
+               "ratio_power": params.zhai_ratio_power, "l_lo": l_lo, "l_hi": l_hi, "g": g, "rho": rho, "m_car": m_car}
+        self.cfg = np.array([cfg[name] for name in kernels.ELEVATOR_CFG])
         self.work = np.zeros(kernels.W_SIZE)
         self.work[kernels.W_MIN_DT] = math.inf
         self.dt_table = np.zeros((self.DT_CAPACITY, 4))
         table = ArrayTable()
         pack_model(table, self.solver.model)
         s = self.solver
-        for a in (s.X, s.V, s.A, s.A_prev, s.carry, s.shoes, self.u, self.reached, self.row, self.cfg, self.work,
-                  self.dt_table):
-            table.add(a)
+        arrays = {"X": s.X, "V": s.V, "A": s.A, "A_prev": s.A_prev, "carry": s.carry, "shoes": s.shoes, "u": self.u,
+                  "reached": self.reached, "row": self.row, "cfg": self.cfg, "work": self.work,
+                  "dt_table": self.dt_table}
+        for name in kernels.ELEVATOR_ARRAYS:
+            table.add(arrays[name])
         self.table = table.packed()
         self._arrays = table  # keeps the arrays behind the addresses referenced
         # a fixed dt too large for the start is refused here
@@ -349,17 +353,21 @@ class BuildingComponent:
         self.T1, self.A_roof, self.t_start, self.zeta = float(T1), float(A_roof), float(t_start), float(zeta)
         self.participation, self.modal_mass = float(participation), float(modal_mass)
         self.omega = 2 * math.pi / T1
-        # the arrays of the compiled step (kernels.B_*): configuration, state (t, q, q', forcing), inputs, outputs
-        # (the last entry is the time at which the sine's phase is zero: t_start, moved by a change of T1)
-        self.cfg = np.array([1.0 if excitation == "modal" else 0.0, self.A_roof, self.omega, self.t_start,
-                             self.zeta, self.participation, self.modal_mass, self.t_start])
-        self.state = np.array([float(t0), 0.0, 0.0, 0.0])
-        self.inputs = np.zeros(2)  # ground.a [m/s2], wind.F [N]
-        self.out = np.zeros(3)  # y_roof [m], v_roof [m/s], a_roof [m/s2]
-        self.prop = np.zeros(7)  # the step h [s] the propagator is for, Phi (row-major), Gamma
+        # the arrays of the compiled step (kernels.BUILDING_ARRAYS and their fields); t_ref, the time at which the
+        # sine's phase is zero, is t_start, moved by a change of T1
+        cfg = {"modal": 1.0 if excitation == "modal" else 0.0, "A_roof": self.A_roof, "omega": self.omega,
+               "t_start": self.t_start, "zeta": self.zeta, "participation": self.participation,
+               "modal_mass": self.modal_mass, "t_ref": self.t_start}
+        self.cfg = np.array([cfg[name] for name in kernels.BUILDING_CFG])
+        self.state = np.zeros(len(kernels.BUILDING_STATE))
+        self.state[kernels.BS_T] = t0
+        self.inputs = np.zeros(len(kernels.BUILDING_IN))
+        self.out = np.zeros(len(kernels.BUILDING_OUT))
+        self.prop = np.zeros(kernels.BP_SIZE)
         table = ArrayTable()
-        for a in (self.cfg, self.state, self.inputs, self.out, self.prop):
-            table.add(a)
+        arrays = {"cfg": self.cfg, "state": self.state, "in": self.inputs, "out": self.out, "prop": self.prop}
+        for name in kernels.BUILDING_ARRAYS:
+            table.add(arrays[name])
         self.table = table.packed()
         self._arrays = table
         kernels.building_outputs(self.cfg, self.state, self.out)
@@ -370,17 +378,17 @@ class BuildingComponent:
     @property
     def t(self) -> float:
         """Current time [s]."""
-        return float(self.state[0])
+        return float(self.state[kernels.BS_T])
 
     @property
     def q(self) -> np.ndarray:
         """(roof displacement [m], velocity [m/s]) relative to the ground (modal excitation)."""
-        return self.state[1:3].copy()
+        return self.state[[kernels.BS_Q, kernels.BS_Q_DOT]].copy()
 
     @property
     def outputs(self) -> dict[str, float]:
         """y_roof [m], v_roof [m/s], a_roof [m/s2] at the current time."""
-        return dict(zip(("y_roof", "v_roof", "a_roof"), self.out.tolist()))
+        return dict(zip(kernels.BUILDING_OUT, self.out.tolist()))
 
     def _set_propagator(self, h: float) -> None:
         """Exact step of the oscillator over h: x(t + h) = Phi x(t) + Gamma f for a force f held over h (the
@@ -396,7 +404,9 @@ class BuildingComponent:
         # grows as h shrinks (5e-13 at h = 1e-5 s, 1e-14 at 1e-3 s and above; checked against expm and mpmath)
         em1, cm1 = math.expm1(-z * w * h), -2.0 * math.sin(0.5 * wd * h) ** 2
         one_minus_p11 = -(cm1 + k * s + em1 * (1.0 + cm1 + k * s))
-        self.prop[:] = [h, p11, p12, p21, p22, one_minus_p11 / (w * w), p12]
+        self.prop[kernels.BP_H] = h
+        self.prop[kernels.BP_PHI:kernels.BP_GAMMA] = p11, p12, p21, p22
+        self.prop[kernels.BP_GAMMA:kernels.BP_SIZE] = one_minus_p11 / (w * w), p12
 
     def step(self, t: float, h: float, ground_a: float | None = None, wind_force: float | None = None):
         """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step
@@ -405,9 +415,9 @@ class BuildingComponent:
         Returns the outputs y_roof [m], v_roof [m/s], a_roof [m/s2] at t + h.
         """
         if ground_a is not None:
-            self.inputs[0] = ground_a
+            self.inputs[kernels.BI_GROUND_A] = ground_a
         if wind_force is not None:
-            self.inputs[1] = wind_force
+            self.inputs[kernels.BI_WIND] = wind_force
         check_step(t, h, self.t)
         ground_a, wind_force = self.inputs.tolist()
         for name, value in (("ground.a", ground_a), ("wind.F", wind_force)):
@@ -438,18 +448,20 @@ class BuildingComponent:
         new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.t)
         new.state[:], new.inputs[:] = self.state, self.inputs
         if t_start == self.t_start:
-            t, t_ref = self.t, self.cfg[7]
-            new.cfg[7] = t - (t - t_ref) * self.omega / new.omega if t > t_ref else t_ref
+            t, t_ref = self.t, self.cfg[kernels.BC_T_REF]
+            new.cfg[kernels.BC_T_REF] = t - (t - t_ref) * self.omega / new.omega if t > t_ref else t_ref
         kernels.building_outputs(new.cfg, new.state, new.out)
         return new
 
     def get_state(self) -> dict[str, np.ndarray]:
-        return {"state": self.state.copy(), "inputs": self.inputs.copy(), "t_ref": self.cfg[7:8].copy()}
+        return {"state": self.state.copy(), "inputs": self.inputs.copy(),
+                "t_ref": self.cfg[kernels.BC_T_REF:kernels.BC_T_REF + 1].copy()}
 
     def set_state(self, state) -> None:
         self.state[:] = np.asarray(state["state"], dtype=float)
         self.inputs[:] = np.asarray(state["inputs"], dtype=float)
-        self.cfg[7] = float(np.asarray(state["t_ref"], dtype=float)[0]) if "t_ref" in state else self.t_start
+        self.cfg[kernels.BC_T_REF] = float(np.asarray(state["t_ref"], dtype=float)[0]) if "t_ref" in state \
+            else self.t_start
         kernels.building_outputs(self.cfg, self.state, self.out)
 
 
@@ -471,13 +483,15 @@ class DriveComponent:
             raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
                                  f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
         parked_at = self.profile.l_start if parked else 0.0
-        self.cfg = np.array([1.0 if parked else 0.0, parked_at])
+        cfg = {"parked": 1.0 if parked else 0.0, "l_parked": parked_at}
+        self.cfg = np.array([cfg[name] for name in kernels.DRIVE_CFG])
         self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table
-        self.state = np.array([float(t0)])
-        self.out = np.zeros(4)  # l [m], v [m/s], a [m/s2], jerk [m/s3]
+        self.state = np.array([float(t0)])  # kernels.DS_T
+        self.out = np.zeros(len(kernels.DRIVE_OUT))
         table = ArrayTable()
-        for a in (self.cfg, self.profile_table, self.state, self.out):
-            table.add(a)
+        arrays = {"cfg": self.cfg, "profile": self.profile_table, "state": self.state, "out": self.out}
+        for name in kernels.DRIVE_ARRAYS:
+            table.add(arrays[name])
         self.table = table.packed()
         self._arrays = table
         kernels.drive_outputs(self.table)
@@ -488,12 +502,12 @@ class DriveComponent:
     @property
     def t(self) -> float:
         """Current time [s]."""
-        return float(self.state[0])
+        return float(self.state[kernels.DS_T])
 
     @property
     def outputs(self) -> dict[str, float]:
         """l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time."""
-        return dict(zip(("l", "v", "a", "jerk"), self.out.tolist()))
+        return dict(zip(kernels.DRIVE_OUT, self.out.tolist()))
 
     def step(self, t: float, h: float) -> dict[str, float]:
         """Advance from ``t`` (the current time) to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3]

@@ -13,8 +13,9 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
-from ..inputs import INPUT_OK, input_rule_broken
+from ..inputs import INPUT_OK, INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
+from ..slots import indices, offsets
 from ..solver import K_DT, K_STEPS, K_T, K_T0, N_COLS, STATUS_OK, advance
 from .fastpath import (
     DECLINED,
@@ -36,28 +37,59 @@ __all__ = ["step_ok", "dt_key", "elevator_step", "building_step", "drive_step", 
 L_GRID = 0.5
 """Grid [m] of the rope-length ranges whose stability bounds are cached (a parked car reuses one)."""
 
-# ---- elevator: entries of its table ------------------------------------------------------------------------
+# ---- elevator: the arrays of its table after the model's, and their fields -----------------------------------
+ELEVATOR_ARRAYS = (
+    "X", "V", "A", "A_prev", "carry", "shoes",  # the solver's state (solver.CARRY_FIELDS, system.SHOE_FIELDS)
+    "u",         # (7,) inputs given at t, in the order of system.INPUTS
+    "reached",   # (7,) input values the component had reached at its current time
+    "row",       # (N_COLS,) output row at the current time
+    "cfg",       # ELEVATOR_CFG
+    "work",      # ELEVATOR_WORK
+    "dt_table",  # (capacity, 4) cached steps: l_lo, l_hi, a_min, dt
+)
 E_MODEL = 0
-E_X, E_V, E_A, E_A_PREV, E_CARRY, E_SHOES = range(MODEL_ENTRIES, MODEL_ENTRIES + 6)
-E_U = MODEL_ENTRIES + 6        # (7,) inputs given at t, in the order of system.INPUTS
-E_REACHED = MODEL_ENTRIES + 7  # (7,) input values the component had reached at its current time
-E_ROW = MODEL_ENTRIES + 8      # (N_COLS,) output row at the current time
-E_CFG = MODEL_ENTRIES + 9      # psi, phi, split_min, ratio_power, l_lo, l_hi, g, rho, m_car
-E_WORK = MODEL_ENTRIES + 10    # see W_*
-E_DT = MODEL_ENTRIES + 11      # (capacity, 4) cached steps: l_lo, l_hi, a_min, dt
-E_ENTRIES = MODEL_ENTRIES + 12
-W_STATUS, W_MIN_DT, W_N_DT, W_KEY, W_END = 0, 1, 2, 3, 6  # W_KEY: 3 values, W_END: 7 values
-W_SIZE = 13
-_Y, _VY, _L, _V, _A, _F = 0, 1, 2, 3, 4, 5
+(E_X, E_V, E_A, E_A_PREV, E_CARRY, E_SHOES, E_U, E_REACHED, E_ROW, E_CFG, E_WORK,
+ E_DT) = range(MODEL_ENTRIES, MODEL_ENTRIES + len(ELEVATOR_ARRAYS))
+E_ENTRIES = MODEL_ENTRIES + len(ELEVATOR_ARRAYS)
+ELEVATOR_CFG = ("psi", "phi", "split_min", "ratio_power", "l_lo", "l_hi", "g", "rho", "m_car")
+"""The elevator's configuration: Zhai's psi, phi, split_min, ratio_power; then the input rule's limits
+(:func:`elevator_sway.inputs.input_limits`: l_lo [m], l_hi [m], g [m/s2], rho [kg/m], m_car [kg])."""
+EC_PSI, EC_PHI, EC_SPLIT_MIN, EC_RATIO_POWER, EC_L_LO, EC_L_HI, EC_G, EC_RHO, EC_M_CAR = range(len(ELEVATOR_CFG))
+ELEVATOR_WORK = (("status", 1), ("min_dt", 1), ("n_dt", 1), ("key", 3), ("end", 7))
+"""The elevator's work array: step status, smallest Zhai step [s], cached steps, the key (lo, hi, a_min) of a
+missing step, the carried-forward inputs at the step's end."""
+W_STATUS, W_MIN_DT, W_N_DT, W_KEY, W_END, W_SIZE = offsets(ELEVATOR_WORK)
+_Y, _VY, _L, _V, _A, _F = indices(INPUTS, "building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a",
+                                  "actuator.F")
 
 # ---- building ----------------------------------------------------------------------------------------------
-B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(5)  # cfg: modal, A_roof, omega, t_start, zeta, participation, mass,
-B_ENTRIES = 5                                   # t_ref (sine phase origin); state: t, q, q', forcing;
-# in: ground.a, wind.F; out: y, v, a; prop: h, Phi (2x2 row-major), Gamma (2)
+BUILDING_ARRAYS = ("cfg", "state", "in", "out", "prop")
+B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(len(BUILDING_ARRAYS))
+B_ENTRIES = len(BUILDING_ARRAYS)
+BUILDING_CFG = ("modal", "A_roof", "omega", "t_start", "zeta", "participation", "modal_mass", "t_ref")
+"""1 for the modal oscillator (0: sine), A_roof [m], omega [rad/s], t_start [s], zeta, participation,
+modal mass [kg], t_ref [s] (the time at which the sine's phase is zero)."""
+BC_MODAL, BC_A_ROOF, BC_OMEGA, BC_T_START, BC_ZETA, BC_PARTICIPATION, BC_MASS, BC_T_REF = range(len(BUILDING_CFG))
+BUILDING_STATE = ("t", "q", "q_dot", "forcing")
+"""t [s], roof displacement q [m] and velocity [m/s] relative to the ground, modal forcing [m/s2]."""
+BS_T, BS_Q, BS_Q_DOT, BS_FORCING = range(len(BUILDING_STATE))
+BUILDING_IN = ("ground.a", "wind.F")
+BI_GROUND_A, BI_WIND = range(len(BUILDING_IN))
+BUILDING_OUT = ("y_roof", "v_roof", "a_roof")
+BO_Y, BO_V, BO_A = range(len(BUILDING_OUT))
+BUILDING_PROP = (("h", 1), ("Phi", 4), ("Gamma", 2))
+"""The step h [s] the propagator is for, Phi (2x2, row-major), Gamma (2)."""
+BP_H, BP_PHI, BP_GAMMA, BP_SIZE = offsets(BUILDING_PROP)
 
 # ---- drive -------------------------------------------------------------------------------------------------
-D_CFG, D_PROFILE, D_STATE, D_OUT = range(4)     # cfg: parked, l_parked; state: t; out: l, v, a, jerk
-D_ENTRIES = 4
+DRIVE_ARRAYS = ("cfg", "profile", "state", "out")
+D_CFG, D_PROFILE, D_STATE, D_OUT = range(len(DRIVE_ARRAYS))
+D_ENTRIES = len(DRIVE_ARRAYS)
+DRIVE_CFG = ("parked", "l_parked")
+DC_PARKED, DC_L_PARKED = range(len(DRIVE_CFG))
+DRIVE_OUT = ("l", "v", "a", "jerk")
+"""l [m], v [m/s], a [m/s2], jerk [m/s3]."""
+DS_T = 0  # the drive's state: its time [s]
 
 
 @njit(cache=True)
@@ -70,7 +102,7 @@ def step_ok(t, h, now):
 @njit(cache=True)
 def elevator_inputs_ok(u, cfg):
     """True when the inputs (7,) are ones the model takes (:func:`elevator_sway.inputs.input_rule_broken`)."""
-    rule, _ = input_rule_broken(u, cfg[4], cfg[5], cfg[6], cfg[7], cfg[8])
+    rule, _ = input_rule_broken(u, cfg[EC_L_LO], cfg[EC_L_HI], cfg[EC_G], cfg[EC_RHO], cfg[EC_M_CAR])
     return rule == INPUT_OK
 
 
@@ -115,7 +147,7 @@ def elevator_step(tab, t, h):
         return DECLINED
     if not elevator_inputs_ok(u, cfg):
         return DECLINED
-    l_lo, l_hi = cfg[4], cfg[5]
+    l_lo, l_hi = cfg[EC_L_LO], cfg[EC_L_HI]
     c0 = np.empty(7)
     c1 = np.empty(7)
     for j in range(7):
@@ -159,8 +191,8 @@ def elevator_step(tab, t, h):
     row = f64_1d(tab, E_ROW)
     records = np.empty((1, N_COLS))
     status, _, shoes_out = advance(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV),
-                                   carry, shoes, n, dt, inputs, n, unpack_model(tab, E_MODEL), cfg[0], cfg[1],
-                                   cfg[2], cfg[3], records)
+                                   carry, shoes, n, dt, inputs, n, unpack_model(tab, E_MODEL), cfg[EC_PSI],
+                                   cfg[EC_PHI], cfg[EC_SPLIT_MIN], cfg[EC_RATIO_POWER], records)
     shoes[:, :] = shoes_out
     if status != STATUS_OK:
         work[W_STATUS] = float(status)
@@ -175,17 +207,17 @@ def elevator_step(tab, t, h):
 @njit(cache=True)
 def building_outputs(cfg, state, out):
     """Roof y [m], v [m/s], a [m/s2] into ``out`` from the building's state (sine of t, or the oscillator)."""
-    w = cfg[2]
-    if cfg[0] == 0.0:
-        if state[0] < cfg[3]:
-            out[0], out[1], out[2] = 0.0, 0.0, 0.0
+    w = cfg[BC_OMEGA]
+    if cfg[BC_MODAL] == 0.0:
+        if state[BS_T] < cfg[BC_T_START]:
+            out[BO_Y], out[BO_V], out[BO_A] = 0.0, 0.0, 0.0
             return
-        tau = state[0] - cfg[7]
-        y = cfg[1] * math.sin(w * tau)
-        out[0], out[1], out[2] = y, cfg[1] * w * math.cos(w * tau), -w * w * y
+        tau = state[BS_T] - cfg[BC_T_REF]
+        y = cfg[BC_A_ROOF] * math.sin(w * tau)
+        out[BO_Y], out[BO_V], out[BO_A] = y, cfg[BC_A_ROOF] * w * math.cos(w * tau), -w * w * y
         return
-    out[0], out[1] = state[1], state[2]
-    out[2] = -w * w * state[1] - 2 * cfg[4] * w * state[2] + state[3]
+    out[BO_Y], out[BO_V] = state[BS_Q], state[BS_Q_DOT]
+    out[BO_A] = -w * w * state[BS_Q] - 2 * cfg[BC_ZETA] * w * state[BS_Q_DOT] + state[BS_FORCING]
 
 
 @njit(cache=True)
@@ -196,20 +228,21 @@ def building_step(tab, t, h):
     h) or DIVERGED (the oscillator left the floats; the state is kept).
     """
     cfg, state, inp, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_IN), f64_1d(tab, B_OUT)
-    ga, wind = inp[0], inp[1]
-    if not step_ok(t, h, state[0]) or not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
+    ga, wind = inp[BI_GROUND_A], inp[BI_WIND]
+    if not step_ok(t, h, state[BS_T]) or not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
         return DECLINED
-    if cfg[0] != 0.0:
+    if cfg[BC_MODAL] != 0.0:
         prop = f64_1d(tab, B_PROP)
-        if prop[0] != h:
+        if prop[BP_H] != h:
             return NEED_SETUP
-        f = -cfg[5] * ga + wind / cfg[6]
-        q0 = prop[1] * state[1] + prop[2] * state[2] + prop[5] * f
-        q1 = prop[3] * state[1] + prop[4] * state[2] + prop[6] * f
+        f = -cfg[BC_PARTICIPATION] * ga + wind / cfg[BC_MASS]
+        q, q_dot = state[BS_Q], state[BS_Q_DOT]
+        q0 = prop[BP_PHI] * q + prop[BP_PHI + 1] * q_dot + prop[BP_GAMMA] * f
+        q1 = prop[BP_PHI + 2] * q + prop[BP_PHI + 3] * q_dot + prop[BP_GAMMA + 1] * f
         if not (math.isfinite(q0) and math.isfinite(q1)):
             return DIVERGED
-        state[1], state[2], state[3] = q0, q1, f
-    state[0] = t + h
+        state[BS_Q], state[BS_Q_DOT], state[BS_FORCING] = q0, q1, f
+    state[BS_T] = t + h
     building_outputs(cfg, state, out)
     return DONE
 
@@ -218,10 +251,10 @@ def building_step(tab, t, h):
 def drive_outputs(tab):
     """l [m], v [m/s], a [m/s2], jerk [m/s3] of the drive at its current time into its output entry."""
     cfg, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
-    if cfg[0] != 0.0:
-        out[0], out[1], out[2], out[3] = cfg[1], 0.0, 0.0, 0.0
+    if cfg[DC_PARKED] != 0.0:
+        out[0], out[1], out[2], out[3] = cfg[DC_L_PARKED], 0.0, 0.0, 0.0
     else:
-        out[0], out[1], out[2], out[3] = profile_at(f64_1d(tab, D_PROFILE), state[0])
+        out[0], out[1], out[2], out[3] = profile_at(f64_1d(tab, D_PROFILE), state[DS_T])
 
 
 @njit(cache=True)
@@ -229,9 +262,9 @@ def drive_step(tab, t, h):
     """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3] at t + h. Returns DONE, or
     DECLINED for a step that does not follow on (``step_ok``)."""
     state = f64_1d(tab, D_STATE)
-    if not step_ok(t, h, state[0]):
+    if not step_ok(t, h, state[DS_T]):
         return DECLINED
-    state[0] = t + h
+    state[DS_T] = t + h
     drive_outputs(tab)
     return DONE
 
