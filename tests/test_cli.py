@@ -489,3 +489,13 @@ def test_validate_without_pyfunnel_exits_5_naming_the_extra(monkeypatch):
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "pyfunnel" else real(name, *a))
     rc, _, err = run_main(["validate", "--fast"])
     assert rc == 5 and "pip install 'elevator-sway[validate]'" in err
+
+
+@pytest.mark.parametrize("command", [["sweep", "stationary-middle"], ["validate", "--fast"], ["report", "--quick"],
+                                     ["resonance-map"], ["cosim", "stationary-middle"]])
+def test_every_out_that_is_a_file_is_refused(command, tmp_path):
+    target = tmp_path / "file"
+    target.write_text("x")
+    rc, _, err = run_main(command + ["--out", str(target)])
+    assert rc == 2 and "is a file, not a folder" in err, (rc, err)
+    assert target.read_text() == "x"

@@ -332,6 +332,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ParameterError(f"unknown sweep name {bad[0]!r}{did_you_mean(bad[0], valid)}; "
                              "'elevator-sway params' lists the parameters and scenario settings")
     out = out_folder(args.out)
+    announce_compile()  # each worker loads the kernels this process would compile
     start = time.perf_counter()
     rows = sweep.run_sweep(cases, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet,
                            series=args.series, use_cache=not args.no_cache)

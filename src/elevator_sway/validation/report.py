@@ -62,7 +62,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Build the report; prints where it is and the findings' tally. Returns the exit status (0)."""
-    path, summary = build_report(Path(args.out), quick=args.quick, skip_crosschecks=args.skip_crosschecks,
+    from ..cli import out_folder
+
+    path, summary = build_report(out_folder(args.out), quick=args.quick, skip_crosschecks=args.skip_crosschecks,
                                  timeout=args.timeout, crosscheck_duration=args.crosscheck_duration)
     print(f"wrote {path} in {summary['wall_time']:.1f} s: findings {summary['PASS']} pass, {summary['FAIL']} fail, "
           f"{summary['N/A']} not available; sections not available: {', '.join(summary['unavailable']) or 'none'}")

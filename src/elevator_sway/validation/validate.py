@@ -505,6 +505,9 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"elevator-sway: error: {missing_message('pyfunnel', 'elevator-sway validate')}", file=sys.stderr)
         return EXIT_MISSING
+    from ..cli import out_folder
+
+    out_folder(args.out)  # an --out that is a file: refused in plain words (exit 2)
     start = time.perf_counter()
     subset = "fast" if args.fast else "full"
     if not args.quiet:
