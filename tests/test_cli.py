@@ -453,7 +453,8 @@ def test_params_lists_parameters_and_scenario_settings_within_the_width():
 def test_the_first_run_says_it_compiles(monkeypatch, tmp_path):
     from elevator_sway import _jitcache
 
-    assert _jitcache.will_compile(solver.advance) is False  # the tests' earlier runs cached it
+    es.simulate("stationary-bottom", duration=0.05, progress=False)  # compiles and caches, if not yet
+    assert _jitcache.will_compile(solver.advance) is False
     monkeypatch.setattr(_jitcache, "will_compile", lambda *f: True)
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.05", "--out", str(tmp_path), "--quiet"])
     assert rc == 0 and "compiling kernels, once per installation" in err
