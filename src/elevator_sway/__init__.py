@@ -25,6 +25,7 @@ from .building import SineSway, TabulatedSway, mode_shape  # noqa: E402
 from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names  # noqa: E402
 from .linear import linearize, modal_analysis  # noqa: E402
 from .parameters import ParameterError, Parameters, parameter_table  # noqa: E402
+from .plant import plant  # noqa: E402
 from .profile import Profile, ProfileError, stage_times  # noqa: E402
 from .simulate import Result, simulate  # noqa: E402
 from .solver import COLUMNS, DivergenceError, InputError  # noqa: E402
@@ -33,5 +34,5 @@ __version__ = "0.1.0"
 
 __all__ = ["Parameters", "ParameterError", "parameter_table", "simulate", "Result", "Scenario", "ParkedDrive",
            "TabulatedDrive", "SineSway", "TabulatedSway", "mode_shape", "Profile", "ProfileError", "stage_times",
-           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "linearize", "modal_analysis",
+           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "linearize", "modal_analysis", "plant",
            "__version__"]
