@@ -158,3 +158,23 @@ def test_bad_reduction_requests_are_refused_naming_the_argument(full_bottom):
         reduction.reduce(full_bottom, 10, method="hankel")
     with pytest.raises(ValueError, match="unknown signal"):
         reduction.modal_truncation(full_bottom, 10, outputs=["rope_y_max"])
+
+
+def test_linearize_family_shares_states_and_equals_single_linearisations():
+    fam = linear.linearize_family(P, landings=[1, 28, 50], condense_rails=True)
+    assert len({tuple(s.state_labels) for s in fam}) == 1 and fam[0].nstates == 2 * (P.n_rope_segments + 1)
+    assert [s.l for s in fam] == [P.rope_length_at_landing(k) for k in (1, 28, 50)]
+    one = linear.reduced_model(linear.second_order_model(P, fam[1].l)).first_order().to_statespace()
+    np.testing.assert_array_equal(fam[1].A, one.A)
+    full = linear.linearize_family(P, rope_lengths=[100.0])[0]
+    np.testing.assert_array_equal(full.B, linear.linearize(P, 100.0).B)
+    with pytest.raises(ValueError, match="landings"):
+        linear.linearize_family(P, landings=[0])
+
+
+def test_the_reduced_models_projection_maps_the_full_state(full_bottom):
+    """Pi A = A_r Pi and Pi B = B_r: a gain designed on the reduced model acts on the full state as K Pi."""
+    red = reduction.modal_truncation(full_bottom, 20)
+    Pi = red.info["reduction"]["projection"]()
+    np.testing.assert_allclose(Pi @ full_bottom.B, red.B, atol=1e-9 * np.abs(red.B).max())
+    np.testing.assert_allclose(Pi @ full_bottom.A, red.A @ Pi, atol=1e-9 * np.abs(red.A @ Pi).max())

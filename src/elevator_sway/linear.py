@@ -32,7 +32,7 @@ from .system import S_FORCE
 
 __all__ = ["linearize", "LinearModel", "SecondOrderModel", "linear_model", "second_order_model", "reduced_model",
            "modal_analysis", "Mode", "single_blas_thread", "control_name", "signal_index", "INPUT_SIGNALS",
-           "OUTPUT_SIGNALS", "INPUT_NAMES", "OUTPUT_NAMES", "INPUT_UNITS", "OUTPUT_UNITS"]
+           "OUTPUT_SIGNALS", "INPUT_NAMES", "OUTPUT_NAMES", "INPUT_UNITS", "OUTPUT_UNITS", "linearize_family"]
 
 
 def control_name(signal: str) -> str:
@@ -284,6 +284,48 @@ def linearize(params: Parameters, l: float, v: float = 0.0, a: float = 0.0):
     ``car_theta``, ``rail_L_eta0`` ..., and ``*_dot``).
     """
     return linear_model(params, l, v, a).to_statespace(name="elevator")
+
+
+def linearize_family(params: Parameters, rope_lengths=None, landings=None, v: float = 0.0, a: float = 0.0,
+                     condense_rails: bool = False) -> list:
+    """Linear models along the hoistway with one state ordering, for gain-scheduled or robust design.
+
+    Parameters
+    ----------
+    params : Parameters
+        The model's parameters.
+    rope_lengths : sequence of float, optional
+        Rope lengths [m] at which to linearise; or
+    landings : sequence of int, optional
+        the landings (1 ... params.n_landings) at which the car is parked.
+    v, a : float
+        Frozen speed [m/s] (> 0 down) and acceleration [m/s2] of every member.
+    condense_rails : bool
+        Condense the rails statically (:func:`reduced_model`): 2 (N + 1) physical states (rope nodes and the
+        car, with rates) instead of the 954 of the full model; valid below the rails' lowest mode (26 Hz).
+
+    Returns
+    -------
+    list of control.StateSpace
+        One model per position, all named ``elevator`` with the same states (physical coordinates, so the
+        ordering and the names agree member by member), inputs and outputs; each carries its operating
+        point as the attributes ``l`` [m], ``v`` [m/s], ``a`` [m/s2].
+    """
+    if (rope_lengths is None) == (landings is None):
+        raise ValueError("give exactly one of rope_lengths or landings")
+    if landings is not None:
+        bad = [k for k in landings if not 1 <= int(k) <= params.n_landings]
+        if bad:
+            raise ValueError(f"landings {bad}: the landings are 1 ... {params.n_landings}")
+        rope_lengths = [params.rope_length_at_landing(int(k)) for k in landings]
+    family = []
+    for l in rope_lengths:
+        som = second_order_model(params, float(l), v, a)
+        lin = (reduced_model(som) if condense_rails else som).first_order()
+        sys = lin.to_statespace(name="elevator")
+        sys.l, sys.v, sys.a = float(l), float(v), float(a)
+        family.append(sys)
+    return family
 
 
 @dataclass(frozen=True)

@@ -146,12 +146,31 @@ def _modal_model(lin: LinearModel, groups, lam, Bm, Cm, info: dict) -> LinearMod
     dropped = np.setdiff1d(np.arange(lam.size), kept)
     A, B, C = _real_blocks(lam, Bm, Cm, groups)
     D = lin.D + _static_correction(lam, Bm, Cm, dropped)
+    info = dict(info, projection=lambda: _projection(lin, lam, groups))
     names = []
     for k, g in enumerate(groups, start=1):
         names += [f"m{k}_re", f"m{k}_im"] if g.size == 2 else [f"m{k}"]
     freqs = [float(abs(lam[g[0]]) / (2 * np.pi)) for g in groups]
     return LinearModel(A, B, C, D, names, list(lin.input_names), list(lin.output_names),
                        dict(lin.info, reduction=dict(info, mode_frequencies=freqs)))
+
+
+def _projection(lin: LinearModel, lam, groups) -> np.ndarray:
+    """The rows that map the full model's state onto the kept modes' real coordinates (x_r = Pi x).
+
+    The left eigenvectors come from the same one-thread LAPACK call as ``lam`` (deterministic), so the
+    mode indices of ``groups`` hold; the check below guards that.
+    """
+    with linear.single_blas_thread():
+        lam_full, V = np.linalg.eig(lin.A)
+        left = np.linalg.inv(V)
+    rows = []
+    for g in groups:
+        k = g[0]
+        if not np.isclose(lam_full[k], lam[k], rtol=1e-9, atol=1e-12):
+            raise RuntimeError("the eigen-decomposition changed between calls: cannot map the modes")
+        rows += [left[k].real, left[k].imag] if g.size == 2 else [left[k].real]
+    return np.array(rows)
 
 
 def modal_truncation(lin: LinearModel, n_states: int | None = None, band=DEFAULT_BAND, inputs=DESIGN_INPUTS,
@@ -178,7 +197,9 @@ def modal_truncation(lin: LinearModel, n_states: int | None = None, band=DEFAULT
     LinearModel
         A, B, C, D with the kept modes in real 2 x 2 blocks (states ``m1_re``, ``m1_im``, ... by frequency),
         the same inputs, outputs and units as ``lin``; ``info['reduction']`` holds the method, the kept mode
-        frequencies [Hz] and the measured error (:func:`response_error`).
+        frequencies [Hz], the measured error (:func:`response_error`) and ``projection()``, which returns
+        the matrix Pi that maps a state of the full model onto the reduced one (x_r = Pi x), e.g. to apply a
+        gain designed on the reduced model to the full state.
     """
     if (n_states is None) == (tol is None):
         raise ValueError("give exactly one of n_states or tol")
