@@ -14,6 +14,7 @@ from elevator_sway.shoe import (
     plate_gap,
     shoe_potential,
     solve_approach,
+    solve_pair,
 )
 
 P = Parameters()
@@ -223,3 +224,75 @@ def test_force_law_vectorised_matches_scalar(params):
     grid = deltas[:4000].reshape(40, 100)
     np.testing.assert_allclose(force_law(grid, params), got[:4000].reshape(40, 100), rtol=0, atol=0)
     assert float(force_law(0.0, params)) == params.f0
+
+
+# ---------------------------------------------------------------- the coupled pair (solve_pair)
+_BRANCHES = ((0.0, 0.0, -np.inf, -DELTA0), (F0, KE, -DELTA0, D0), (F0 - KCR * D0, KE + KCR, D0, np.inf))
+"""The force law's branches F = c + k Delta on (lo, hi]: lift-off, roller only, roller and plate."""
+
+
+def _pair_by_enumeration(dm1, dm2, R11, R12, R22):
+    """(Delta1, Delta2) of Delta + R F(Delta) = Delta_m for two coupled shoes, independently of solve_pair: the
+    linear solution of each of the nine branch pairs, kept if it lies in its own branches (the law is monotone and
+    R positive semidefinite, so the consistent pairs give one solution)."""
+    found = []
+    for c1, k1, lo1, hi1 in _BRANCHES:
+        for c2, k2, lo2, hi2 in _BRANCHES:
+            A = np.array([[1.0 + R11 * k1, R12 * k2], [R12 * k1, 1.0 + R22 * k2]])
+            d1, d2 = np.linalg.solve(A, [dm1 - R11 * c1 - R12 * c2, dm2 - R12 * c1 - R22 * c2])
+            if lo1 - 1e-15 < d1 <= hi1 + 1e-15 and lo2 - 1e-15 < d2 <= hi2 + 1e-15:
+                found.append((d1, d2))
+    assert found and np.ptp(np.array(found), axis=0).max() < 1e-12, found
+    return found[0]
+
+
+def _pair_cases(n=3000, seed=14):
+    """Random coupled pairs (fixed seed): flexibilities 1e-8 ... 1e-5 m/N, coupling up to the PSD limit, modal
+    approaches around lift-off and plate contact."""
+    rng = np.random.default_rng(seed)
+    R11, R22 = 10.0 ** rng.uniform(-8, -5, n), 10.0 ** rng.uniform(-8, -5, n)
+    R12 = rng.uniform(-1.0, 1.0, n) * np.sqrt(R11 * R22)
+    dm = rng.uniform(-0.01, 0.03, (n, 2))
+    return zip(dm[:, 0], dm[:, 1], R11, R12, R22)
+
+
+def test_solve_pair_matches_the_enumerated_solution_and_the_coupled_equation():
+    """solve_pair converges, equals the enumeration of all branch pairs, and satisfies both coupled equations."""
+    branches = set()
+    for dm1, dm2, R11, R12, R22 in _pair_cases():
+        d1, f1, d2, f2, converged = solve_pair(dm1, dm2, R11, R12, R22, F0, KE, KCR, DELTA0, D0)
+        assert converged
+        e1, e2 = _pair_by_enumeration(dm1, dm2, R11, R12, R22)
+        assert abs(d1 - e1) < 1e-12 and abs(d2 - e2) < 1e-12
+        assert f1 == pytest.approx(F(d1), rel=1e-9, abs=1e-6) and f2 == pytest.approx(F(d2), rel=1e-9, abs=1e-6)
+        assert abs(d1 + R11 * F(d1) + R12 * F(d2) - dm1) < 1e-12
+        assert abs(d2 + R12 * F(d1) + R22 * F(d2) - dm2) < 1e-12
+        branches.add((int(d1 > -DELTA0) + int(d1 > D0), int(d2 > -DELTA0) + int(d2 > D0)))
+    assert len(branches) == 9  # every pair of branches met
+
+
+def test_solve_pair_reports_a_solve_that_did_not_converge():
+    """A pair whose uncoupled start lies on the wrong branches needs more than one update: allowed one, solve_pair
+    says it did not converge; with the default it converges."""
+    unconverged = 0
+    for dm1, dm2, R11, R12, R22 in _pair_cases():
+        d1, _, d2, _, converged = solve_pair(dm1, dm2, R11, R12, R22, F0, KE, KCR, DELTA0, D0, 1)
+        if not converged:
+            unconverged += 1
+            assert solve_pair(dm1, dm2, R11, R12, R22, F0, KE, KCR, DELTA0, D0)[4]
+    assert unconverged > 0
+    # uncoupled: nothing to iterate
+    assert solve_pair(0.001, 0.002, 1e-6, 0.0, 1e-6, F0, KE, KCR, DELTA0, D0, 0)[4]
+
+
+def test_a_run_counts_unconverged_pair_solves():
+    """The solver counts the steps in which a pair solve stopped unconverged (none in a run of the model)."""
+    import elevator_sway as es
+    from elevator_sway.solver import Solver
+
+    p = es.Parameters()
+    sc = es.experiment("stationary-bottom", p, duration=0.5)
+    inp0 = sc.inputs(np.array([0.0]))[0]
+    solver = Solver(p, inp0[2], sc.l_range, inputs0=inp0)
+    solver.run(0.5, sc.inputs)
+    assert solver.unconverged_steps == 0

@@ -23,7 +23,10 @@ import numpy as np
 from numba import njit
 
 __all__ = ["contact_force", "plate_force", "plate_gap", "solve_approach", "solve_pair", "breakpoints_modal",
-           "shoe_potential", "force_law"]
+           "shoe_potential", "force_law", "PAIR_ITERATIONS"]
+
+PAIR_ITERATIONS = 8
+"""Branch updates of :func:`solve_pair` at most (one or two in practice)."""
 
 
 @njit(cache=True)
@@ -82,22 +85,26 @@ def _branch_law(delta, f0, k_e, k_cr, delta0, d0):
 
 
 @njit(cache=True, inline='always')
-def solve_pair(dm1, dm2, R11, R12, R22, f0, k_e, k_cr, delta0, d0):
+def solve_pair(dm1, dm2, R11, R12, R22, f0, k_e, k_cr, delta0, d0, max_iterations=PAIR_ITERATIONS):
     """Solve the two shoes of one rail together: Delta + R F(Delta) = Delta_m with the 2x2 residual flexibility R.
 
     R = [[R11, R12], [R12, R22]] [m/N] couples the upper and lower shoe through
     the dropped rail modes. The law is monotone and R positive semidefinite, so
     the solution is unique; starting from the uncoupled solution, the branch
-    pair is updated until it is consistent (one or two passes in practice).
-    Returns (Delta1, F1, Delta2, F2) [m, N].
+    pair is updated until it is consistent (one or two passes in practice), at
+    most ``max_iterations`` times.
+    Returns (Delta1, F1, Delta2, F2, converged) [m, N, m, N, bool]: converged is
+    False if the last update still changed a branch (the result is then the
+    last iterate, not the solution).
     """
     d1, F1 = solve_approach(dm1, R11, f0, k_e, k_cr, delta0, d0)
     d2, F2 = solve_approach(dm2, R22, f0, k_e, k_cr, delta0, d0)
     if R12 == 0.0:
-        return d1, F1, d2, F2
+        return d1, F1, d2, F2, True
     c1, k1 = _branch_law(d1, f0, k_e, k_cr, delta0, d0)
     c2, k2 = _branch_law(d2, f0, k_e, k_cr, delta0, d0)
-    for _ in range(8):
+    converged = False
+    for _ in range(max_iterations):
         # (I + R K) Delta = Delta_m - R c
         a11, a12 = 1.0 + R11 * k1, R12 * k2
         a21, a22 = R12 * k1, 1.0 + R22 * k2
@@ -109,9 +116,10 @@ def solve_pair(dm1, dm2, R11, R12, R22, f0, k_e, k_cr, delta0, d0):
         n1, m1 = _branch_law(d1, f0, k_e, k_cr, delta0, d0)
         n2, m2 = _branch_law(d2, f0, k_e, k_cr, delta0, d0)
         if m1 == k1 and m2 == k2:
+            converged = True
             break
         c1, k1, c2, k2 = n1, m1, n2, m2
-    return d1, c1 + k1 * d1, d2, c2 + k2 * d2
+    return d1, c1 + k1 * d1, d2, c2 + k2 * d2, converged
 
 
 @njit(cache=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import tempfile
 import time as _time
+import warnings
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -181,6 +182,7 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
     finally:
         if bar is not None:
             bar.close()
+    _warn_unconverged(solver)
     data = np.vstack([solver.initial_record[None, :], rows])
     return Result(data, params, scenario, _time.perf_counter() - start, solver.dt_max, solver.dt_limiter, solver.dt,
                   int(solver.carry[K_NSTEPS]))
@@ -227,11 +229,23 @@ def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "station
     finally:
         if bar is not None:
             bar.close()
+    _warn_unconverged(solver)
     result = Result(np.vstack(kept), params, scenario, _time.perf_counter() - start, solver.dt_max,
                     solver.dt_limiter, solver.dt, int(solver.carry[K_NSTEPS]))
     result.peaks_all = {name: (float(low[i]), float(high[i])) for i, name in enumerate(COLUMNS)}
     result.rows_written = written
     return result
+
+
+def _warn_unconverged(solver: Solver) -> None:
+    """Say so if the coupled shoe solve stopped unconverged in any step of the run (it is not silent)."""
+    from .shoe import PAIR_ITERATIONS
+
+    n = solver.unconverged_steps
+    if n:
+        warnings.warn(f"in {n} accepted steps the coupled solve of a rail's two shoes (shoe.solve_pair) stopped after "
+                      f"{PAIR_ITERATIONS} branch updates without consistent branches; those steps used its last "
+                      "iterate", RuntimeWarning, stacklevel=3)
 
 
 def _stderr_is_tty() -> bool:

@@ -26,7 +26,7 @@ from .inputs import INPUT_OK, InputError, first_broken_input, input_error, input
 from .parameters import ParameterError, Parameters
 from .profile import A_MAX_LIMIT
 from .slots import indices, offsets
-from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE
+from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE, S_UNCONVERGED
 
 __all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "check_input_row", "stability_bound", "automatic_dt",
            "choose_dt",
@@ -63,9 +63,10 @@ CARRY_FIELDS = (
     ("t0", 1),         # time origin of the current block of equal steps [s]
     ("dt", 1),         # step of the current block [s]
     ("n_steps", 1),    # full steps taken since the start (all blocks)
+    ("unconverged", 1),  # accepted (sub)steps in which a rail's coupled shoe solve stopped unconverged
 )
 """The carry vector: values that live across steps besides X, V, A, A_prev (name, size), in this order."""
-(K_T, K_DTPREV, K_SPLITS, K_STEPS, K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD, K_T0, K_DT, K_NSTEPS,
+(K_T, K_DTPREV, K_SPLITS, K_STEPS, K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD, K_T0, K_DT, K_NSTEPS, K_UNCONVERGED,
  CARRY_SIZE) = offsets(CARRY_FIELDS)
 
 MIN_STABLE_DT = 1e-6
@@ -198,6 +199,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
                 carry[K_FPREV + s] = shoes_new[s, S_FORCE]
                 carry[K_PPREV + s] = shoes_new[s, S_P]
                 carry[K_DMOLD + s] = shoes_new[s, S_MODAL]
+            carry[K_UNCONVERGED] += max(shoes_new[0, S_UNCONVERGED], shoes_new[1, S_UNCONVERGED])  # UL, UR: both rails
             X, Xn = Xn, X
             V, Vn = Vn, V
             A_prev, A, An = A, An, A_prev
@@ -375,6 +377,12 @@ class Solver:
     def time(self) -> float:
         """Current time [s]."""
         return float(self.carry[K_T])
+
+    @property
+    def unconverged_steps(self) -> int:
+        """Accepted (sub)steps so far in which the coupled solve of a rail's two shoes
+        (:func:`elevator_sway.shoe.solve_pair`) stopped before its branches were consistent."""
+        return int(self.carry[K_UNCONVERGED])
 
     def _check_inputs(self, t: np.ndarray, inp: np.ndarray) -> None:
         """Raise :class:`InputError` for the first input of the rows ``inp`` (at times ``t`` [s]) that breaks

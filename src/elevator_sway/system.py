@@ -36,10 +36,11 @@ __all__ = ["Model", "build_model", "with_feedback", "accelerations", "new_scratc
 SHOES = ("UL", "UR", "LL", "LR")
 # columns of the per-shoe work array filled by accelerations()
 SHOE_FIELDS = ("delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
-               "residual_flexibility", "residual_cross_flexibility")
-S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R, S_RC = indices(
+               "residual_flexibility", "residual_cross_flexibility", "pair_unconverged")
+"""pair_unconverged: 1 when the coupled solve of the shoe's rail (shoe.solve_pair) stopped unconverged."""
+S_DELTA, S_FORCE, S_TOTAL, S_MODAL, S_LIFT, S_PLATE, S_P, S_R, S_RC, S_UNCONVERGED = indices(
     SHOE_FIELDS, "delta", "force", "force_total", "delta_modal", "lift_threshold", "plate_threshold", "plate_force",
-    "residual_flexibility", "residual_cross_flexibility")
+    "residual_flexibility", "residual_cross_flexibility", "pair_unconverged")
 
 
 class Model(NamedTuple):
@@ -244,7 +245,7 @@ def _rail_shoes(dm_up, dm_low, rate_up, rate_low, R_uu, R_ul, R_ll, f0, k_e, k_c
 
     Fills shoes[k_up] and shoes[k_low]; returns their total forces (law + dashpot) [N].
     """
-    d_up, F_up, d_low, F_low = shoe.solve_pair(dm_up, dm_low, R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0)
+    d_up, F_up, d_low, F_low, converged = shoe.solve_pair(dm_up, dm_low, R_uu, R_ul, R_ll, f0, k_e, k_cr, delta0, d0)
     lift_up, plate_up = shoe.breakpoints_modal(R_uu, f0, k_e, delta0, d0)
     lift_low, plate_low = shoe.breakpoints_modal(R_ll, f0, k_e, delta0, d0)
     # thresholds in the modal approach, with the other shoe's force held at its present value
@@ -262,6 +263,7 @@ def _rail_shoes(dm_up, dm_low, rate_up, rate_low, R_uu, R_ul, R_ll, f0, k_e, k_c
     shoes[k_low, S_P] = shoe.plate_force(d_low, k_cr, d0)
     shoes[k_up, S_R], shoes[k_low, S_R] = R_uu, R_ll
     shoes[k_up, S_RC], shoes[k_low, S_RC] = R_ul, R_ul
+    shoes[k_up, S_UNCONVERGED] = shoes[k_low, S_UNCONVERGED] = 0.0 if converged else 1.0
     return total_up, total_low
 
 
