@@ -278,7 +278,8 @@ def test_rail_residual_flexibility_makes_static_flexibility_exact():
 def test_rail_residual_blocks_are_positive_semidefinite(default_model):
     """R = K^-1 - Phi Omega^-2 Phi^T is positive semidefinite: every element block and R(z, z) >= 0."""
     rm = default_model
-    for block in rm.residual_blocks:
+    for e in range(rm.node_z.size - 1):
+        block = rm.residual[2 * e:2 * e + 4, 2 * e:2 * e + 4]
         assert_allclose(block, block.T, rtol=0, atol=1e-14)
         eig = np.linalg.eigvalsh(block)
         assert eig.min() >= -1e-9 * max(eig.max(), 1e-30)

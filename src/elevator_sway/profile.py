@@ -36,18 +36,20 @@ the start times, durations, and distance and speed at the stage start (magnitude
 
 @njit(cache=True)
 def stage_kinematics(k, tau, s0, v0, A, T):
-    """Distance, speed, acceleration and jerk (magnitudes along the travel) at local time ``tau`` [s] in stage k.
+    """Distance, speed, acceleration and jerk (magnitudes along the travel) at local time ``tau`` [s] in stage
+    k + 1 (k = 0 ... 6; the stages are numbered 1 ... 7 as in MODEL.md §8).
 
-    Stages 1 and 5 hold +-A, stage 3 cruises, the others follow the cubic smoothstep over T; s0 [m] and
-    v0 [m/s] are the distance and speed at the stage start. Returns (s [m], v [m/s], a [m/s2], jerk [m/s3]).
+    Stages 2 and 6 (k = 1, 5) hold +-A, stage 4 (k = 3) cruises, stages 1, 3, 5, 7 follow the cubic smoothstep
+    over T; s0 [m] and v0 [m/s] are the distance and speed at the stage start. Returns (s [m], v [m/s],
+    a [m/s2], jerk [m/s3]).
     """
-    if k == 1 or k == 5:  # constant +-a_max
+    if k == 1 or k == 5:  # stages 2 and 6: constant +-a_max
         a = A if k == 1 else -A
         return s0 + v0 * tau + 0.5 * a * tau * tau, v0 + a * tau, a, 0.0
-    if k == 3:  # cruise
+    if k == 3:  # stage 4: cruise
         return s0 + v0 * tau, v0, 0.0, 0.0
-    # smoothstep stages: a = A (3x^2 - 2x^3) rising (k=0), A (1 - ...) falling (k=2),
-    # -A (...) rising in magnitude (k=4), -A (1 - ...) (k=6)
+    # smoothstep stages: a = A (3x^2 - 2x^3) rising (stage 1), A (1 - ...) falling (stage 3),
+    # -A (...) rising in magnitude (stage 5), -A (1 - ...) (stage 7)
     x = tau / T if T > 0 else 1.0
     sgn = 1.0 if k == 0 or k == 2 else -1.0
     x2 = x * x
@@ -185,7 +187,7 @@ class Profile:
         return self.t_start + self.t_total
 
     def _advance(self, k: int, state: tuple[float, float, float], tau_len: float) -> tuple[float, float, float]:
-        """Distance, speed, acceleration (magnitudes, travel direction) after ``tau_len`` s into stage k."""
+        """Distance, speed, acceleration (magnitudes, travel direction) after ``tau_len`` s into stage k + 1."""
         s0, v0, _ = state
         pos, vel, acc, _ = stage_kinematics(k, float(tau_len), s0, v0, self.a_max, float(self._durations[k]))
         return pos, vel, acc

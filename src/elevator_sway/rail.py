@@ -24,6 +24,7 @@ import hashlib
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -86,7 +87,6 @@ class RailModel:
     phi : (n_dof, n_modes) mass-normalised mode shapes at the DOFs (w in 1/sqrt(kg), slope in 1/(m sqrt(kg))).
     bracket_forcing : (n_modes,) b_n = sum_j k_b psi(z_j) phi_n(z_j): modal force per metre of roof sway [N/(m sqrt(kg))].
     residual : (n_dof, n_dof) residual flexibility R = K^-1 - Phi Omega^-2 Phi^T of the dropped modes [m/N ...].
-    residual_blocks : (n_elem, 4, 4) its element diagonal blocks.
     residual_bracket : (n_dof,) static response of the dropped modes to unit roof sway [m/m].
     omega_all : (n_dof,) all FE frequencies [rad/s] (for reporting the truncation).
     stiffness, mass : the assembled FE matrices (bracket springs included in stiffness).
@@ -98,7 +98,6 @@ class RailModel:
     phi: np.ndarray
     bracket_forcing: np.ndarray
     residual: np.ndarray
-    residual_blocks: np.ndarray
     residual_bracket: np.ndarray
     omega_all: np.ndarray
     stiffness: np.ndarray
@@ -346,13 +345,9 @@ def _build_rail_model(H, l_span, elements_per_span, E_rail, I_rail, rho_rail, k_
     flexibility = np.linalg.inv(K)
     flexibility = 0.5 * (flexibility + flexibility.T)
     residual = flexibility - (phi / omega**2) @ phi.T
-    n_elem = node_z.size - 1
-    blocks = np.empty((n_elem, 4, 4))
-    for e in range(n_elem):
-        blocks[e] = residual[2 * e:2 * e + 4, 2 * e:2 * e + 4]
     residual_bracket = residual @ f_bracket
     return RailModel(node_z=node_z, bracket_z=zb, omega=omega, phi=phi, bracket_forcing=bracket_forcing,
-                     residual=np.ascontiguousarray(residual), residual_blocks=np.ascontiguousarray(blocks),
+                     residual=np.ascontiguousarray(residual),
                      residual_bracket=residual_bracket,
                      omega_all=np.sqrt(w2), stiffness=K, mass=M)
 
@@ -363,7 +358,8 @@ def rail_model(params) -> RailModel:
                               params.I_rail, params.rho_rail, params.k_b, params.n_rail_modes)
 
 
-def static_deflection_fe(params, load_z: float, load: float, elements_per_span: int | None = None) -> callable:
+def static_deflection_fe(params, load_z: float, load: float,
+                         elements_per_span: int | None = None) -> Callable[[np.ndarray], np.ndarray]:
     """Direct FE solve K w = f of the rail under a point load ``load`` [N] at ``load_z`` [m].
 
     Returns a function z -> w(z) [m] (Hermite interpolation of the solution).

@@ -29,13 +29,8 @@ from numba import njit
 
 from .inputs import INPUT_OK, INPUTS, first_broken_input, input_error, input_limits
 
-__all__ = ["rope_tension", "transformed_coefficients", "rope_accelerations", "rope_force_on_car",
+__all__ = ["transformed_coefficients", "rope_accelerations", "rope_force_on_car",
            "critical_speed", "string_frequencies", "rope_length_bounds_check"]
-
-
-def rope_tension(xi, l: float, a: float, m_car: float, rho: float, g: float):
-    """T(xi) = [m_car + rho l (1 - xi)] (g - a) [N]."""
-    return (m_car + rho * l * (1.0 - np.asarray(xi, dtype=float))) * (g - a)
 
 
 def transformed_coefficients(xi, l, v, a, m_car, rho, g, c):

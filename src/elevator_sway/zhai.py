@@ -190,8 +190,8 @@ def split_stability_limit(omega_max: float, psi: float = 0.5, phi: float = 0.5, 
     scans split fractions 0.05 ... 0.95 with a split every 2nd to 7th step and
     returns the largest w dt below which the worst pattern grows a mode by at
     most :data:`SPLIT_GROWTH_TOLERANCE` per step (undamped). For psi = phi = 1/2
-    with the 1/r weights this is w dt = 0.99, about half the uniform limit;
-    with MODEL.md's r weights it is 0.37 (every pattern grows a little at any w dt).
+    with the 1/r weights this is w dt = 0.98, about half the uniform limit;
+    with MODEL.md's r weights it is 0.30 (:data:`SPLIT_LIMITS`, re-scanned by a test).
     """
     kappa = _split_limit(float(psi), float(phi), float(ratio_power))
     return kappa / omega_max if omega_max > 0 else math.inf

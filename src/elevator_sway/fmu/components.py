@@ -376,7 +376,7 @@ class BuildingComponent:
     """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
 
     @property
-    def t(self) -> float:
+    def time(self) -> float:
         """Current time [s]."""
         return float(self.state[kernels.BS_T])
 
@@ -418,7 +418,7 @@ class BuildingComponent:
             self.inputs[kernels.BI_GROUND_A] = ground_a
         if wind_force is not None:
             self.inputs[kernels.BI_WIND] = wind_force
-        check_step(t, h, self.t)
+        check_step(t, h, self.time)
         ground_a, wind_force = self.inputs.tolist()
         for name, value in (("ground.a", ground_a), ("wind.F", wind_force)):
             if not math.isfinite(value):
@@ -445,10 +445,10 @@ class BuildingComponent:
         roof's displacement and velocity carry over; the new period, damping, participation and modal mass act
         from the next step on.
         """
-        new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.t)
+        new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.time)
         new.state[:], new.inputs[:] = self.state, self.inputs
         if t_start == self.t_start:
-            t, t_ref = self.t, self.cfg[kernels.BC_T_REF]
+            t, t_ref = self.time, self.cfg[kernels.BC_T_REF]
             new.cfg[kernels.BC_T_REF] = t - (t - t_ref) * self.omega / new.omega if t > t_ref else t_ref
         kernels.building_outputs(new.cfg, new.state, new.out)
         return new
@@ -500,7 +500,7 @@ class DriveComponent:
     """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
 
     @property
-    def t(self) -> float:
+    def time(self) -> float:
         """Current time [s]."""
         return float(self.state[kernels.DS_T])
 
@@ -512,7 +512,7 @@ class DriveComponent:
     def step(self, t: float, h: float) -> dict[str, float]:
         """Advance from ``t`` (the current time) to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3]
         there. Raises InputError for a step that does not follow on."""
-        check_step(t, h, self.t)
+        check_step(t, h, self.time)
         kernels.drive_step(self.table, float(t), float(h))
         return self.outputs
 
