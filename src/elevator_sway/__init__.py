@@ -9,6 +9,7 @@ The equations are in docs/model.md (cited as "MODEL.md §N" in the sources); one
 - :mod:`.car`      rigid car (lateral + rotation)
 - :mod:`.rail`     guide rails: Hermite beam on 69 brackets, modes, residual flexibility
 - :mod:`.building` sway mode shape and roof-sway signals
+- :mod:`.ground_motion` ground-acceleration records (PEER .AT2, CSV) and seeded Kanai-Tajimi synthetic motion
 - :mod:`.profile`  seven-stage drive profile
 - :mod:`.system`   assembly of the coupled equations
 - :mod:`.zhai`     the integrator (knows nothing of elevators)
