@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from .. import rail, system
+from ..building import CUBIC_PARTICIPATION, oscillator_propagator
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
@@ -47,10 +48,6 @@ _L, _V, _A = indices(system.INPUTS, "drive.l", "drive.v", "drive.a")
 
 ELEVATOR_OUTPUTS = [c for c in COLUMNS if c not in ("time", "drive.l", "drive.v", "drive.a", "building.y_roof")]
 """Output columns of the elevator component (the recorded columns less time and the echoed inputs)."""
-
-CUBIC_PARTICIPATION = 0.375 / 0.2357142857142857
-"""Participation factor of the cubic cantilever shape psi = 1.5 s^2 - 0.5 s^3 with uniform mass:
-integral(psi) / integral(psi^2) over s = z / H in [0, 1] = 0.375 / 0.23571 = 1.591 (dimensionless)."""
 
 
 class ElevatorComponent:
@@ -391,22 +388,11 @@ class BuildingComponent:
         return dict(zip(kernels.BUILDING_OUT, self.out.tolist()))
 
     def _set_propagator(self, h: float) -> None:
-        """Exact step of the oscillator over h: x(t + h) = Phi x(t) + Gamma f for a force f held over h (the
-        closed form of the matrix exponential of x' = A x + (0, 1) f, A = [[0, 1], [-w^2, -2 zeta w]], zeta < 1;
-        Gamma = A^-1 (Phi - I) (0, 1))."""
-        w, z = self.omega, self.zeta
-        wd = w * math.sqrt(1.0 - z * z)
-        k, e, c, s = z * w / wd, math.exp(-z * w * h), math.cos(wd * h), math.sin(wd * h)
-        p11, p12 = e * (c + k * s), e * s / wd
-        p21, p22 = -e * w * w / wd * s, e * (c - k * s)
-        # Gamma = (int_0^h Phi_12, int_0^h Phi_22) = ((1 - Phi_11) / w^2, Phi_12); 1 - Phi_11 from exp - 1 and
-        # cos - 1 (expm1, sin^2), not from Phi_11 itself: its first-order terms still cancel, so its relative error
-        # grows as h shrinks (5e-13 at h = 1e-5 s, 1e-14 at 1e-3 s and above; checked against expm and mpmath)
-        em1, cm1 = math.expm1(-z * w * h), -2.0 * math.sin(0.5 * wd * h) ** 2
-        one_minus_p11 = -(cm1 + k * s + em1 * (1.0 + cm1 + k * s))
+        """The exact step of the oscillator over h (:func:`elevator_sway.building.oscillator_propagator`)."""
+        p11, p12, p21, p22, g1, g2 = oscillator_propagator(self.omega, self.zeta, h)
         self.prop[kernels.BP_H] = h
         self.prop[kernels.BP_PHI:kernels.BP_GAMMA] = p11, p12, p21, p22
-        self.prop[kernels.BP_GAMMA:kernels.BP_SIZE] = one_minus_p11 / (w * w), p12
+        self.prop[kernels.BP_GAMMA:kernels.BP_SIZE] = g1, g2
 
     def step(self, t: float, h: float, ground_a: float | None = None, wind_force: float | None = None):
         """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step
