@@ -428,7 +428,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--no-cache", action="store_true", help="recompute cached cases")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
     sw.set_defaults(func=_cmd_sweep)
-    _add_module_command(sub, "cosim", "elevator_sway.cosim",
+    _add_module_command(sub, "cosim", "elevator_sway.fmu.cli",
                         "co-simulate an experiment with the three FMUs (fmpy master), write CSV + PNG")
     _add_module_command(sub, "validate", "elevator_sway.validation.validate",
                         "re-run the experiments (library and FMUs) against reference/ with tolerance funnels")

@@ -8,6 +8,7 @@
 - :mod:`.shim`               the C shim in front of the pythonfmu binary (libpython for C/C++ hosts, fmi2Error)
 - :mod:`.ssp`                the SSP 1.0 package of the three FMUs, and a safe reader of its parameter sets
 - :mod:`.master`             the fmpy co-simulation master behind ``elevator-sway cosim``
+- :mod:`.cli`                the ``elevator-sway cosim`` command
 - :mod:`.ecos`, :mod:`.libcosim`  runners of the SSPs in Ecos and in libcosim, the C++ masters, with their checks
 
 Nothing here imports pythonfmu or fmpy at module level except :mod:`.slave` (pythonfmu) and

@@ -515,7 +515,7 @@ def generate(reference_dir: str | os.PathLike, reason: str, names=None, regenera
                          "wall_time": round(result.wall_time, 3)},
             "fmu": {"call": f"cosimulate({name!r}, Parameters(**parameters), duration=stop, step={FMU_STEP}, "
                             f"output_interval={OUTPUT_INTERVAL}{settings_text})",
-                    "master": "elevator_sway.cosim.cosimulate, else elevator_sway.fmu.master.cosimulate; each case in "
+                    "master": "elevator_sway.fmu.master.cosimulate; each case in "
                               "its own process (elevator-sway validate)", "step": FMU_STEP},
             "columns": {n: units[n] for n in ["time"] + output_names()},
             "reference_csv": CSV_NAME,

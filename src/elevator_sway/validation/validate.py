@@ -3,7 +3,7 @@
 Each experiment in ``reference/`` is re-run from its experiment file (same
 parameters, output interval and scenario settings), through the library
 (:func:`elevator_sway.simulate`) and through the FMUs
-(:func:`elevator_sway.cosim.cosimulate`, communication step
+(:func:`elevator_sway.fmu.master.cosimulate`, communication step
 :data:`~elevator_sway.validation.reference.FMU_STEP`). Every signal of the
 experiment file's ``funnel`` is compared with its reference by a tolerance
 funnel (:mod:`.funnel`, pyfunnel; pass/fail read from its errors.csv). The out
@@ -111,18 +111,10 @@ def fmu_availability(fmu_dir: str | Path | None = None) -> tuple[bool, str]:
 
 
 def _cosimulate():
-    """The co-simulation master: ``elevator_sway.cosim.cosimulate``, else ``elevator_sway.fmu.master.cosimulate``."""
-    problems = []
-    for module in ("elevator_sway.cosim", "elevator_sway.fmu.master"):
-        try:
-            found = getattr(importlib.import_module(module), "cosimulate", None)
-        except ImportError as e:
-            problems.append(f"{module}: {e}")
-            continue
-        if callable(found):
-            return found
-        problems.append(f"{module} has no cosimulate()")
-    raise ImportError("no co-simulation master: " + "; ".join(problems))
+    """The co-simulation master, :func:`elevator_sway.fmu.master.cosimulate` (ImportError without fmpy)."""
+    from ..fmu.master import cosimulate
+
+    return cosimulate
 
 
 def run_case(case, runner: str, fmu_dir: str | Path | None = None):

@@ -16,7 +16,7 @@ __all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from .cli import _experiment_arg
+    from ..cli import _experiment_arg
 
     parser.add_argument("experiment", type=_experiment_arg, metavar="EXPERIMENT",
                         help="experiment name (elevator-sway experiments)")
@@ -35,14 +35,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .cli import output_paths, output_stem, parse_sets, print_summary, summary_of_extremes, summary_of_result
-    from .fmu.master import CosimError, cosimulate, cosimulate_to_csv
-    from .parameters import Parameters
+    from ..cli import (
+        STREAM_ABOVE,
+        output_paths,
+        output_stem,
+        parse_sets,
+        print_summary,
+        summary_of_extremes,
+        summary_of_result,
+    )
+    from ..experiments import experiment
+    from ..parameters import Parameters
+    from .master import CosimError, cosimulate, cosimulate_to_csv
 
     values, settings = parse_sets(args.set or [])
     params = Parameters(**values)
-    from .experiments import experiment
-
     if args.duration is not None:
         settings["duration"] = args.duration
     duration = experiment(args.experiment, params, **settings).duration
@@ -73,6 +80,3 @@ def run(args: argparse.Namespace) -> int:
                   *summary, f"wrote {csv} and {png}")
     return 0
 
-
-STREAM_ABOVE = 600.0
-"""Co-simulations longer than this [s simulated] stream their CSV to disk (flat memory)."""
