@@ -35,7 +35,7 @@ from .building import mode_shape
 
 __all__ = ["RailModel", "rail_model", "bracket_heights", "rail_mesh", "beam_matrices", "mode_shape_at",
            "hermite_weights", "hermite_weights_lookup", "element_lookup", "modal_values", "static_deflection_fe",
-           "resample_dofs", "generalized_eigh"]
+           "resample_dofs", "generalized_eigh", "point_load_dofs", "project_onto_modes"]
 
 
 def bracket_heights(H: float, l_span: float) -> np.ndarray:
@@ -226,6 +226,25 @@ def resample_dofs(node_z: np.ndarray, u: np.ndarray, new_z: np.ndarray) -> np.nd
         out[2 * i] = we @ np.array([1 - 3 * x2 + 2 * x3, L * (x - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)])
         out[2 * i + 1] = we @ np.array([(6 * x2 - 6 * x) / L, 1 - 4 * x + 3 * x2, (6 * x - 6 * x2) / L, 3 * x2 - 2 * x])
     return out
+
+
+def point_load_dofs(node_z: np.ndarray, elem_lookup: np.ndarray, lookup_step: float, z: float) -> np.ndarray:
+    """The rail's FE DOF vector (2 per node) of a unit point load at height z [m]: the Hermite weights on its
+    element (:func:`hermite_weights_lookup`), zero elsewhere."""
+    e, n1, n2, n3, n4 = hermite_weights_lookup(node_z, elem_lookup, lookup_step, z)
+    g = np.zeros(2 * node_z.size)
+    g[2 * e:2 * e + 4] = n1, n2, n3, n4
+    return g
+
+
+def project_onto_modes(u: np.ndarray, node_z: np.ndarray, model: RailModel) -> np.ndarray:
+    """Modal coordinates [m sqrt(kg)] on ``model``'s kept modes of the rail motion ``u`` (DOFs w [m], dw/dz on the
+    mesh ``node_z``): u Hermite-resampled onto the model's mesh if it differs (:func:`resample_dofs`), then
+    q = Phi^T M u. All modes are M-orthonormal, so the part of u in the dropped modes is left out (the model's
+    residual flexibility carries it)."""
+    if not (node_z.shape == model.node_z.shape and np.array_equal(node_z, model.node_z)):
+        u = resample_dofs(node_z, u, model.node_z)
+    return model.phi.T @ (model.mass @ u)
 
 
 def _cache_dir() -> Path | None:

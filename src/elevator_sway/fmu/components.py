@@ -287,12 +287,9 @@ def _mapped_state(vec: np.ndarray, old: ElevatorComponent, new: ElevatorComponen
     out[ln.rope] = np.interp(np.arange(1, mn.n_seg) / mn.n_seg, np.arange(mo.n_seg + 1) / mo.n_seg, nodes)
     # the rails: their DOF motion (on the new mesh if it differs) projected onto the new mass-normalised modes;
     # all modes are M-orthogonal, so the new model's own residual part (of the modes it drops) is not counted twice
-    r_old, r_new = rail.rail_model(old.params), rail.rail_model(new.params)
-    same_mesh = r_old.node_z.shape == r_new.node_z.shape and np.array_equal(r_old.node_z, r_new.node_z)
+    r_new = rail.rail_model(new.params)
     for block, u in zip((ln.rail_left, ln.rail_right), _rail_motion(vec, old, velocity)):
-        if not same_mesh:
-            u = rail.resample_dofs(r_old.node_z, u, r_new.node_z)
-        out[block] = mn.phi.T @ (r_new.mass @ u)
+        out[block] = rail.project_onto_modes(u, mo.node_z, r_new)
     return out
 
 
@@ -307,19 +304,12 @@ def _rail_motion(vec: np.ndarray, comp: ElevatorComponent, velocity: bool) -> tu
     right = m.phi @ vec[lay.rail_right] + m.residual_bracket * (vy if velocity else y)
     if not velocity:
         z_up = m.H - l
-        up, low = _dof_weights(m, z_up), _dof_weights(m, z_up - m.h_T - m.h_B)
+        up = rail.point_load_dofs(m.node_z, m.elem_lookup, m.lookup_step, z_up)
+        low = rail.point_load_dofs(m.node_z, m.elem_lookup, m.lookup_step, z_up - m.h_T - m.h_B)
         F = comp.solver.shoes[:, system.S_TOTAL]  # UL, UR, LL, LR; a left shoe loads its rail by -F
         left += m.residual @ (-F[0] * up - F[2] * low)
         right += m.residual @ (F[1] * up + F[3] * low)
     return left, right
-
-
-def _dof_weights(model, z: float) -> np.ndarray:
-    """The rail's FE DOF vector of a unit point load at height z [m] (Hermite weights on its element)."""
-    e, n1, n2, n3, n4 = rail.hermite_weights_lookup(model.node_z, model.elem_lookup, model.lookup_step, z)
-    g = np.zeros(model.phi.shape[0])
-    g[2 * e:2 * e + 4] = n1, n2, n3, n4
-    return g
 
 
 class BuildingComponent:
