@@ -41,3 +41,25 @@ def built(tmp_path_factory) -> Path:
 def fmu_dir(built) -> Path:
     """Folder of the three freshly built .fmu files."""
     return built / "fmu"
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._elevator_sway_exitstatus = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave the test process without running native libraries' exit-time destructors.
+
+    The suite loads FMU binaries, OpenSees and several BLAS builds into one process; in about one full run in
+    six, after every test had passed and pytest had printed its summary, one of their exit handlers corrupted
+    the heap (glibc: "corrupted double-linked list") and the process died with SIGABRT, failing CI at random.
+    By now pytest has reported and written its cache, so the status is final: exit with it at once (not in an
+    xdist worker, whose controller still talks to it). ``ELEVATOR_SWAY_TEST_HARD_EXIT=0`` keeps the normal exit.
+    """
+    status = getattr(config, "_elevator_sway_exitstatus", None)
+    if status is None or hasattr(config, "workerinput") or os.environ.get("ELEVATOR_SWAY_TEST_HARD_EXIT") == "0":
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(status)
