@@ -61,6 +61,8 @@ OUTPUT_SIGNALS = ("rope.y_mid", "car.y", "car.theta", "car.a_y", "shoe.F_UL", "s
 """The linear model's outputs in the CSV/FMU spelling (deviations from the preloaded static equilibrium)."""
 INPUT_UNITS = ("m", "N", "N.m")
 OUTPUT_UNITS = ("m", "m", "rad", "m/s2", "N", "N", "N", "N", "N")
+_INPUT_SLOTS = tuple(system.INPUTS.index(s) for s in INPUT_SIGNALS)  # their places in the kernel's input vector
+_ROOF_RATE_SLOT = system.INPUTS.index("building.v_roof")  # the roof velocity: the G u' term
 INPUT_NAMES = tuple(control_name(s) for s in INPUT_SIGNALS)
 """The inputs as python-control names them: building_y_roof, actuator_F, actuator_M."""
 OUTPUT_NAMES = tuple(control_name(s) for s in OUTPUT_SIGNALS)
@@ -113,10 +115,10 @@ def _jacobians(X0, inp0, model, eps):
                 JV[:, j] = col
                 for s in range(4):
                     FV[s, j] = (shoes_p[s, S_FORCE] - shoes_m[s, S_FORCE]) / (2 * eps)
-    slots = (0, 5, 6)
+    slots = _INPUT_SLOTS
     for k in range(4):
         inp_p, inp_m = inp0.copy(), inp0.copy()
-        slot = slots[k] if k < 3 else 1
+        slot = slots[k] if k < 3 else _ROOF_RATE_SLOT
         inp_p[slot] += eps
         inp_m[slot] -= eps
         rp = system.accelerations(X0, V0, inp_p, model, phi_up, phi_low, z_cache, shoes_p, A_p)
@@ -239,10 +241,11 @@ def second_order_model(params: Parameters, l: float, v: float = 0.0, a: float = 
     from .solver import check_input_row
 
     rope_length_bounds_check(l, params)
-    check_input_row([0.0, 0.0, l, v, a, 0.0, 0.0], params)  # the time-domain solver's rules on the frozen drive
+    inp0 = np.zeros(len(system.INPUTS))  # the frozen drive, no sway, no actuator
+    inp0[[system.INPUTS.index(n) for n in ("drive.l", "drive.v", "drive.a")]] = l, v, a
+    check_input_row(inp0, params)  # the time-domain solver's rules on the frozen drive
     model = system.build_model(params)
     X0 = system.static_equilibrium(params, model, l)
-    inp0 = np.array([0.0, 0.0, l, v, a, 0.0, 0.0])
     JX, JV, JU, JYd, FX, FV, FU, RX, RU = _jacobians(X0, inp0, model, eps)
     n = X0.size
     G = np.zeros((n, 3))
