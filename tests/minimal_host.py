@@ -65,27 +65,8 @@ callbacks = Callbacks(_log, ctypes.cast(libc.calloc, ctypes.c_void_p), ctypes.ca
 
 
 def run(name, parameters, steps, change=None):
-    folder = Path(tempfile.mkdtemp())
-    with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
-        z.extractall(folder)
-    md = ET.parse(folder / "modelDescription.xml").getroot()
+    lib, c, variables = open_fmu(fmu_dir / f"{name}.fmu", name)
     kinds = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
-    variables = {}
-    for sv in md.iter("ScalarVariable"):
-        kind = next(child.tag for child in sv if child.tag in kinds)
-        variables[sv.get("name")] = (int(sv.get("valueReference")), kind)
-    lib = ctypes.CDLL(str(folder / "binaries" / "linux64" / f"{name}.so"))
-    lib.fmi2Instantiate.restype = ctypes.c_void_p
-    lib.fmi2Instantiate.argtypes = [ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p,
-                                    ctypes.POINTER(Callbacks), ctypes.c_int, ctypes.c_int]
-    lib.fmi2SetupExperiment.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_double,
-                                        ctypes.c_int, ctypes.c_double]
-    lib.fmi2DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
-    for f in ("fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2FreeInstance"):
-        getattr(lib, f).argtypes = [ctypes.c_void_p]
-    c = lib.fmi2Instantiate(name.encode(), 1, md.get("guid").encode(), (folder / "resources").as_uri().encode(),
-                            ctypes.byref(callbacks), 0, 1)
-    assert c, f"{name}: fmi2Instantiate failed: {messages[-3:]}"
 
     def check(status, what):
         assert status == 0, f"{name}: {what} returned {status}: {messages[-3:]}"
