@@ -1,45 +1,298 @@
-"""Convergence of the default numerics: how much halving dt, doubling N and doubling the mode count change
-the peak rope midpoint and the steady contact-force amplitudes (MODEL.md §9). Prints a table.
+"""Convergence of the default numerics over the named experiments (issue 15, MODEL.md §9).
 
-    python benchmarks/convergence.py [EXPERIMENT ...]      (default: stationary-bottom up-5)
+For each experiment: the run at its defaults and three refined runs (dt/2: half the smallest automatic step,
+held for the whole run; 2N: twice the rope segments; 2 modes: twice the rail modes), and the relative change
+of each measure. The measures:
+
+- ``rope``: peak |rope midpoint| [m];
+- ``F_XX steady``: steady contact-force amplitude of shoe XX [N] (sqrt 2 x RMS of the interval-mean force in
+  the steady window: the cruise of a run, the last half of a parked run; MODEL.md §9);
+- ``F_XX lp``: peak of the 20 Hz low-passed contact force of shoe XX [N] while the car moves (a parked car:
+  the whole run);
+- ``A95 Wd``, ``max pp Wd``: the ISO 18738-1 A95 and largest peak-to-peak of the Wd-weighted car acceleration
+  [m/s2] (the cruise of a run, the whole record of a parked car);
+- ``impulse``: total plate impulse of the four shoes [N.s] (shown, not held to a tolerance).
+
+A measure converges where no refinement moves it by more than its tolerance (:data:`TOLERANCE`: 1 % for the
+rope, 2 % for the forces; the ride measures and the impulse have none and are only shown).
+
+    nice -n 10 python benchmarks/convergence.py [--only NAME ...] [--jobs 2] [--markdown] [--json PATH]
+    nice -n 10 python benchmarks/convergence.py --explain-down-5
+    nice -n 10 python benchmarks/convergence.py --dt-sequence down-5
+
+Without ``--only``, all 25 named experiments. ``--markdown`` prints the table of docs/convergence.md.
 """
 from __future__ import annotations
 
+import argparse
+import os
 import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-import elevator_sway as es
-from elevator_sway import measures
+REFINEMENTS = ("dt/2", "2N", "2 modes")
+"""The refined runs, each against the run at the defaults."""
+
+TOLERANCE = {"rope": 0.01, "force": 0.02}
+"""Largest relative change [-] under any refinement for a converged measure: rope midpoint, shoe forces."""
+
+
+def measure_names() -> list[str]:
+    """Names of the measures, in table order."""
+    from elevator_sway.measures import SHOES
+
+    return (["rope"] + [f"F_{s} steady" for s in SHOES] + [f"F_{s} lp" for s in SHOES]
+            + ["A95 Wd", "max pp Wd", "impulse"])
+
+
+def tolerance(measure: str) -> float | None:
+    """Convergence tolerance of a measure (relative), or None for a measure that is only shown."""
+    if measure == "rope":
+        return TOLERANCE["rope"]
+    if measure.startswith("F_"):
+        return TOLERANCE["force"]
+    return None
 
 
 def summary(result) -> dict[str, float]:
-    """Peak |rope midpoint| [m] and steady force amplitude per shoe [N] (sqrt 2 x RMS in the steady window)."""
-    out = {"rope.y_mid peak": float(np.abs(result["rope.y_mid"]).max())}
+    """The measures of one run (see the module docstring), SI units."""
+    from elevator_sway import measures, ride
+
+    drive = result.scenario.drive
+    moving = hasattr(drive, "times")
+    out = {"rope": float(np.abs(result["rope.y_mid"]).max())}
     for s in measures.SHOES:
-        out[f"F_{s} steady amp"] = measures.steady_force_amplitude(result, s)
-    imp = measures.impact_measures(result)
-    out["plate impulse (sum)"] = sum(imp[f"plate.impulse_total_{s}"] for s in measures.SHOES)
-    out["plate P raw peak (max)"] = max(float(result[f"plate.P_{s}"].max()) for s in measures.SHOES)
+        out[f"F_{s} steady"] = measures.steady_force_amplitude(result, s)
+    for s in measures.SHOES:
+        t, f = measures.low_passed(result, f"shoe.J_{s}")
+        m = (t >= drive.t_start) & (t <= drive.t_end) if moving else np.ones(t.size, bool)
+        out[f"F_{s} lp"] = float(f[m].max())
+    rm = ride.ride_measures(result.time, result["car.a_y"], measures.steady_window(result) if moving else None)
+    out["A95 Wd"] = rm["a_y_a95_pp_Wd"]
+    out["max pp Wd"] = rm["a_y_max_pp_Wd"]
+    out["impulse"] = sum(float(result[f"plate.J_{s}"][-1] - result[f"plate.J_{s}"][0]) for s in measures.SHOES)
     return out
 
 
-def main(names: list[str]) -> None:
-    base_params = es.Parameters()
-    for name in names:
-        base = es.simulate(name, base_params)
-        variants = {"dt/2": {"dt": base.dt / 2}, "2N": {"n_rope_segments": 2 * base_params.n_rope_segments},
-                    "2 modes": {"n_rail_modes": 2 * base_params.n_rail_modes}}
-        ref = summary(base)
-        print(f"\n{name}: defaults dt = {base.dt:.4g} s (auto), N = {base_params.n_rope_segments}, "
-              f"modes = {base_params.n_rail_modes}")
-        print(f"  {'quantity':<24}{'default':>12}" + "".join(f"{v:>16}" for v in variants))
-        results = {v: summary(es.simulate(name, es.Parameters(**ch))) for v, ch in variants.items()}
-        for key, value in ref.items():
-            cells = "".join(f"{100 * (results[v][key] / value - 1):>+15.2f}%" if value else f"{'-':>16}"
-                            for v in variants)
-            print(f"  {key:<24}{value:>12.4g}{cells}")
+def refined_parameters(name: str, refinement: str, base_dt: float, params=None):
+    """The Parameters of a refined run of experiment ``name``: ``params`` (default: the experiment's own numerics)
+    with dt halved from ``base_dt`` [s], N doubled or the rail modes doubled."""
+    import elevator_sway as es
+
+    p = params if params is not None else es.Parameters()
+    if refinement == "dt/2":
+        return p.replace(dt=base_dt / 2)
+    if refinement == "2N":
+        return p.replace(n_rope_segments=2 * p.n_rope_segments)
+    if refinement == "2 modes":
+        return p.replace(n_rail_modes=2 * p.n_rail_modes)
+    raise ValueError(f"refinement = {refinement!r} must be one of {', '.join(REFINEMENTS)}")
+
+
+def study(name: str, params=None, duration: float | None = None) -> dict:
+    """Run experiment ``name`` at ``params`` (default the defaults) and refined; returns a dict with ``values``
+    (measure -> value at the defaults), ``change`` (refinement -> measure -> relative change [-]), ``dt`` [s],
+    ``wall`` (seconds of wall time of all four runs) and the numerics used."""
+    import elevator_sway as es
+
+    start = time.perf_counter()
+    base = es.simulate(name, params, duration=duration, progress=False)
+    ref = summary(base)
+    change = {}
+    for refinement in REFINEMENTS:
+        p = refined_parameters(name, refinement, base.dt, base.params)
+        new = summary(es.simulate(name, p, duration=duration, progress=False))
+        change[refinement] = {k: (new[k] / v - 1.0) if v else float("nan") for k, v in ref.items()}
+    return {"name": name, "values": ref, "change": change, "dt": base.dt, "N": base.params.n_rope_segments,
+            "modes": base.params.n_rail_modes, "wall": time.perf_counter() - start}
+
+
+def unconverged(row: dict) -> list[tuple[str, str, float]]:
+    """(measure, refinement, change) of every change beyond its measure's tolerance in a :func:`study` row."""
+    out = []
+    for refinement, changes in row["change"].items():
+        for k, c in changes.items():
+            tol = tolerance(k)
+            if tol is not None and not abs(c) < tol:
+                out.append((k, refinement, c))
+    return out
+
+
+def spread(row: dict, measure: str) -> float:
+    """Spread of a measure over the default and the three refined runs: (max - min) / default [-]."""
+    values = [1.0] + [1.0 + row["change"][r][measure] for r in REFINEMENTS]
+    return max(values) - min(values)
+
+
+def _fmt_value(k: str, v: float) -> str:
+    if k == "rope":
+        return f"{v:.4f} m"
+    if k in ("A95 Wd", "max pp Wd"):
+        return f"{1e3 * v:.1f} mm/s²"
+    if k == "impulse":
+        return f"{v:.4g} N s"
+    return f"{v:.1f} N"
+
+
+def _fmt_change(k: str, c: float, markdown: bool) -> str:
+    if not np.isfinite(c):
+        return "-"
+    text = f"{100 * c:+.2f}"
+    tol = tolerance(k)
+    if tol is not None and not abs(c) < tol:
+        text = f"**{text}**" if markdown else text + "!"
+    return text
+
+
+def print_table(rows: list[dict], markdown: bool) -> None:
+    keys = measure_names()
+    if markdown:
+        print("| experiment | run | " + " | ".join(keys) + " |")
+        print("|---|---|" + "---|" * len(keys))
+        for row in rows:
+            print(f"| {row['name']} | default | " + " | ".join(_fmt_value(k, row["values"][k]) for k in keys) + " |")
+            for r in REFINEMENTS:
+                print(f"| | {r} % | " + " | ".join(_fmt_change(k, row["change"][r][k], True) for k in keys) + " |")
+        return
+    width = 11
+    for row in rows:
+        print(f"\n{row['name']}: dt = {row['dt']:.4g} s (smallest automatic), N = {row['N']}, "
+              f"modes = {row['modes']}, wall {row['wall']:.1f} s")
+        print(f"  {'measure':<12}{'default':>14}" + "".join(f"{r:>{width}}" for r in REFINEMENTS) + "   (% change)")
+        for k in keys:
+            print(f"  {k:<12}{_fmt_value(k, row['values'][k]):>14}"
+                  + "".join(f"{_fmt_change(k, row['change'][r][k], False):>{width}}" for r in REFINEMENTS))
+
+
+DOWN5_CASES = {
+    "down-5": ({}, {}),
+    "plates removed (k_cr = 1 N/m)": ({"k_cr": 1.0}, {}),
+    "no rest before the start (t_rest = 0, 5 s after arrival)": ({}, {"t_rest": 0.0, "duration": 41.0}),
+    "start below the lift-off zone (l_total = 110 m, t_total = 28 s)": ({}, {"l_total": 110.0, "t_total": 28.0}),
+}
+"""The down-5 variants of :func:`explain_down5`: label -> (parameter changes, scenario settings)."""
+
+
+def explain_down5(cases: dict | None = None) -> list[dict]:
+    """Why down-5's peak rope midpoint moves under refinement: for each variant of :data:`DOWN5_CASES`, the peak
+    [m] at the defaults, dt/2, 2N, 2 modes and dt = 0.1 ms, its spread [-], its time [s], the plate impulse [N.s]
+    by phase (parked before the start, acceleration, cruise, deceleration, parked after arrival) and how far
+    the rope midpoint of the default run has drifted from the dt = 0.1 ms run by the end of each phase [m]."""
+    import elevator_sway as es
+    from elevator_sway.measures import SHOES
+
+    out = []
+    for label, (changes, settings) in (cases or DOWN5_CASES).items():
+        p = es.Parameters(**changes)
+        base = es.simulate("down-5", p, progress=False, **settings)
+        runs = {"default": base}
+        for refinement in REFINEMENTS:
+            runs[refinement] = es.simulate("down-5", refined_parameters("down-5", refinement, base.dt, p),
+                                           progress=False, **settings)
+        runs["dt = 0.1 ms"] = es.simulate("down-5", p.replace(dt=1e-4), progress=False, **settings)
+        peaks = {k: float(np.abs(r["rope.y_mid"]).max()) for k, r in runs.items()}
+        d = base.scenario.drive
+        tt = d.times
+        ends = {"parked before": d.t_start, "acceleration": d.t_start + 2 * tt.t_j + tt.t_a,
+                "cruise": d.t_start + 2 * tt.t_j + tt.t_a + tt.t_v, "deceleration": d.t_end, "parked after": base.time[-1]}
+        t = base.time
+        jt = sum(base[f"plate.J_{s}"] for s in SHOES)
+        impulse, drift, t0 = {}, {}, 0.0
+        gap = np.abs(base["rope.y_mid"] - runs["dt = 0.1 ms"]["rope.y_mid"])
+        for phase, t1 in ends.items():
+            impulse[phase] = float(np.interp(t1, t, jt) - np.interp(t0, t, jt))
+            drift[phase] = float(gap[t <= t1 + 1e-9].max())
+            t0 = t1
+        values = np.array(list(peaks.values()))
+        out.append({"case": label, "peaks": peaks, "spread": float((values.max() - values.min()) / values[0]),
+                    "t_peak": float(t[np.argmax(np.abs(base["rope.y_mid"]))]), "t_end": d.t_end,
+                    "impulse": impulse, "drift": drift})
+    return out
+
+
+def print_down5(rows: list[dict]) -> None:
+    for row in rows:
+        print(f"\n{row['case']}: peak rope midpoint at t = {row['t_peak']:.2f} s (arrival {row['t_end']:g} s), "
+              f"spread {100 * row['spread']:.2f} %")
+        print("  " + ", ".join(f"{k} {v:.4f} m" for k, v in row["peaks"].items()))
+        print("  plate impulse [N s] by phase: " + ", ".join(f"{k} {v:.0f}" for k, v in row["impulse"].items()))
+        print("  max |rope midpoint, default - dt 0.1 ms| [mm] up to the end of: "
+              + ", ".join(f"{k} {1e3 * v:.1f}" for k, v in row["drift"].items()))
+
+
+def dt_sequence(name: str, dts=(0.0, 2e-4, 1e-4, 5e-5), modes=(138, 276)) -> list[dict]:
+    """The measures of experiment ``name`` at fixed steps ``dts`` [s] (0 = automatic) for each rail mode count:
+    rows of (modes, dt used [s], measures)."""
+    import warnings
+
+    import elevator_sway as es
+
+    rows = []
+    for m in modes:
+        for dt in dts:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # "dt does not divide output_interval": the step used is printed
+                r = es.simulate(name, es.Parameters(n_rail_modes=m, dt=dt), progress=False)
+            rows.append({"modes": m, "dt": r.dt, "values": summary(r)})
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    from elevator_sway.experiments import experiment_names
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--only", nargs="+", metavar="NAME", help="these experiments only (default: all 25)")
+    ap.add_argument("--jobs", type=int, default=1, help="experiments run in parallel processes (default 1)")
+    ap.add_argument("--markdown", action="store_true", help="print the table as markdown (docs/convergence.md)")
+    ap.add_argument("--json", metavar="PATH", help="also write the rows to this JSON file")
+    ap.add_argument("--explain-down-5", action="store_true",
+                    help="instead: why down-5's peak rope midpoint moves (plates removed, no rest, lower start)")
+    ap.add_argument("--dt-sequence", metavar="NAME",
+                    help="instead: the measures of NAME at dt = auto, 0.2, 0.1, 0.05 ms with 138 and 276 rail modes")
+    args = ap.parse_args(argv)
+    if args.dt_sequence:
+        keys = measure_names()
+        print(f"{args.dt_sequence}\n{'modes':>6}{'dt [ms]':>9}" + "".join(f"{k:>12}" for k in keys))
+        for row in dt_sequence(args.dt_sequence):
+            print(f"{row['modes']:>6}{1e3 * row['dt']:>9.4f}" + "".join(f"{row['values'][k]:>12.5g}" for k in keys))
+        return 0
+    if args.explain_down_5:
+        start = time.perf_counter()
+        print_down5(explain_down5())
+        print(f"\n{time.perf_counter() - start:.1f} s wall")
+        return 0
+    names = args.only or experiment_names()
+    unknown = [n for n in names if n not in experiment_names()]
+    if unknown:
+        ap.error(f"unknown experiment(s) {unknown}; known: {', '.join(experiment_names())}")
+    if args.jobs < 1:
+        ap.error(f"--jobs = {args.jobs} must be >= 1")
+    start = time.perf_counter()
+    if args.jobs == 1:
+        rows = [study(n) for n in names]
+    else:
+        with ProcessPoolExecutor(min(args.jobs, len(names))) as pool:
+            rows = list(pool.map(study, names))
+    wall = time.perf_counter() - start
+    if args.json:
+        import json
+
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=1)
+    print_table(rows, args.markdown)
+    print(f"\n{len(rows)} experiments, 4 runs each, in {wall:.1f} s wall ({args.jobs} job(s), "
+          f"{os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f})")
+    bad = [(row["name"], *u) for row in rows for u in unconverged(row)]
+    if bad:
+        print(f"not converged (rope {100 * TOLERANCE['rope']:g} %, forces {100 * TOLERANCE['force']:g} %):")
+        for name, k, r, c in bad:
+            print(f"  {name:<18} {k:<12} {r:<8} {100 * c:+.2f} %")
+    else:
+        print("every rope and force measure converged")
+    return 0
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:] or ["stationary-bottom", "up-5"])
+    sys.exit(main())

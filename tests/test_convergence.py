@@ -82,3 +82,43 @@ def test_total_plate_impulse_and_contact_amplitude_are_robust_where_raw_peaks_ar
     peak_err = [abs(r[:, p].max() / ref[:, p].max() - 1) for r in results[:-1]]
     assert impulse_err[-1] < impulse_err[0] and impulse_err[-1] < 0.01
     assert max(impulse_err) < max(peak_err)  # the sampled raw peak is the least reliable measure
+
+
+def _benchmark():
+    """benchmarks/convergence.py as a module (it is a script, not part of the package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "convergence.py"
+    spec = importlib.util.spec_from_file_location("convergence_benchmark", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_convergence_study_machinery():
+    """The study's refined runs and relative changes, recomputed by hand on a short parked run; the tolerance rule."""
+    cv = _benchmark()
+    row = cv.study("stationary-middle", duration=4.0)
+    base = es.simulate("stationary-middle", duration=4.0)
+    assert row["dt"] == base.dt and row["N"] == 200 and row["modes"] == 138
+    by_hand = {"dt/2": es.Parameters(dt=base.dt / 2), "2N": es.Parameters(n_rope_segments=400),
+               "2 modes": es.Parameters(n_rail_modes=276)}
+    ref = float(np.abs(base["rope.y_mid"]).max())
+    ref_f = measures.steady_force_amplitude(base, "LL")
+    t, f = measures.low_passed(base, "shoe.J_UR")
+    assert row["values"]["rope"] == ref and row["values"]["F_LL steady"] == ref_f and row["values"]["F_UR lp"] == f.max()
+    for label, p in by_hand.items():
+        r = es.simulate("stationary-middle", p, duration=4.0)
+        assert row["change"][label]["rope"] == pytest.approx(float(np.abs(r["rope.y_mid"]).max()) / ref - 1, abs=1e-15)
+        assert row["change"][label]["F_LL steady"] == pytest.approx(
+            measures.steady_force_amplitude(r, "LL") / ref_f - 1, abs=1e-15)
+    assert set(row["values"]) == set(cv.measure_names())
+    # the tolerance: rope 1 %, forces 2 %, the ride measures and the impulse only shown
+    fake = {"values": dict.fromkeys(cv.measure_names(), 1.0),
+            "change": {r: dict.fromkeys(cv.measure_names(), 0.0) for r in cv.REFINEMENTS}}
+    fake["change"]["2N"].update({"rope": 0.011, "F_UL steady": -0.019, "F_LR lp": 0.021, "A95 Wd": 0.5})
+    assert cv.unconverged(fake) == [("rope", "2N", 0.011), ("F_LR lp", "2N", 0.021)]
+    assert cv.spread(fake, "rope") == pytest.approx(0.011)
+    fake["change"]["dt/2"]["rope"] = -0.004
+    assert cv.spread(fake, "rope") == pytest.approx(0.015)
