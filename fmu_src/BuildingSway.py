@@ -13,7 +13,7 @@ elevator_sway_fmu_boot.prepare()
 
 from pythonfmu import DefaultExperiment  # noqa: E402
 
-from elevator_sway.fmu.components import CUBIC_PARTICIPATION, BuildingComponent  # noqa: E402
+from elevator_sway.fmu.components import BuildingComponent  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 
@@ -34,19 +34,19 @@ class BuildingSway(SafeSlave):
         super().__init__(**kwargs)
         self.declare("excitation", "parameter", 1, "1", "1 = the paper's sine, 2 = fundamental-mode model driven by "
                      "ground.a and wind.F", 1, 2, kind=int)
-        p = Parameters()  # the default experiment's sine
+        p = Parameters()  # the default experiment's sine; the modal building's defaults (zeta_building, ...)
         self.declare("T1", "parameter", p.T1, "s", "fundamental period of the building (tunable: a change keeps the "
                      "sine's phase)", 0.2, 30.0, tunable=True)
         self.declare("A_roof", "parameter", p.A_roof, "m", "roof amplitude of the sine (excitation = 1)", 0.0, 5.0,
                      tunable=True)
         self.declare("t_start", "parameter", 0.0, "s", "the sine starts at this time (zero before)", 0.0, 1e9,
                      tunable=True)
-        self.declare("zeta", "parameter", 0.02, "1", "damping ratio of the fundamental mode (excitation = 2)",
+        self.declare("zeta", "parameter", p.zeta_building, "1", "damping ratio of the fundamental mode (excitation = 2)",
                      0.0, 0.99, tunable=True)
-        self.declare("participation", "parameter", CUBIC_PARTICIPATION, "1",
+        self.declare("participation", "parameter", p.participation, "1",
                      "modal participation factor of the ground motion at the roof (1.591: cubic cantilever shape, "
                      "uniform mass)", 0.0, 10.0, tunable=True)
-        self.declare("modal_mass", "parameter", 2.0e7, "kg", "generalised mass of the fundamental mode for the wind "
+        self.declare("modal_mass", "parameter", p.modal_mass, "kg", "generalised mass of the fundamental mode for the wind "
                      "force (roof-normalised shape)", 1.0, 1e12, tunable=True)
         self.declare("ground.a", "input", 0.0, "m/s2", "ground acceleration (excitation = 2; held over a step)")
         self.declare("wind.F", "input", 0.0, "N", "modal wind force on the fundamental mode (excitation = 2)")

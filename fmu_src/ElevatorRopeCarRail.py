@@ -49,6 +49,13 @@ _OUTPUT_TEXT = {
     "car.theta": "car rotation, positive with the top to +y", "car.a_y": "car centre lateral acceleration",
     "rope.T_top": "rope tension at the sheave", "rope.F_car": "lateral pull of the rope on the car",
     "solver.splits": "breakpoint splits of Zhai steps so far (lift-off and plate crossings)",
+    "rope.y_max": "largest |lateral displacement| of the rope relative to the hoistway (the building at that "
+                  "height) over its length",
+    "rope.x_at_max": "distance from the sheave at which rope.y_max occurs",
+    "rope.exceed_time": "time so far with rope.y_max above the clearance parameter (judged at the communication "
+                        "points)",
+    "rope.exceedances": "episodes so far with rope.y_max above the clearance parameter (judged at the communication "
+                        "points)",
 }
 _SHOE_TEXT = {"shoe.F": "roller guide contact force of shoe {s} (compression > 0)",
               "plate.P": "retainer plate contact force of shoe {s}",
@@ -81,7 +88,7 @@ class ElevatorRopeCarRail(SafeSlave):
             kind = bool if f.type in (bool, "bool") else int if f.type in (int, "int") else float
             structural = f.name in FIXED_PARAMETERS
             text = m["description"] + (" (fixed during a run)" if structural else "")
-            if f.name in ("T1", "A_roof"):
+            if f.name in ("T1", "A_roof", "zeta_building", "participation", "modal_mass"):
                 text += " (not used by this FMU: the sway is the input building.y_roof)"
             if m["min_open"] or m["max_open"]:  # modelDescription's min/max cannot say that a bound is excluded
                 lo = ("(" if m["min_open"] else "[") + f"{m['min']:g}"

@@ -190,3 +190,58 @@ def test_synthetic_bad_parameters(kw, name):
     args = dict(duration=60.0, dt=0.02, T_g=4.0, seed=1, pga=1.0) | kw
     with pytest.raises(GroundMotionError, match=name):
         synthetic_ground_motion(**args)
+
+
+# ---------------------------------------------------------------- wind (issue 17, second part)
+
+def test_gust_spectra_closed_forms_and_unit_variance():
+    """von Kármán and Davenport against their formulas written out, each of unit variance."""
+    from elevator_sway.ground_motion import davenport_psd, von_karman_psd
+
+    f = np.array([0.001, 0.01, 0.1, 1.0])
+    U, L = 30.0, 300.0
+    assert_allclose(von_karman_psd(f, U, L), 4 * L / U / (1 + 70.8 * (f * L / U) ** 2) ** (5 / 6), rtol=1e-14)
+    x = 1200 * f / U
+    assert_allclose(f * davenport_psd(f, U), 4 * x**2 / (1 + x**2) ** (4 / 3) / 6, rtol=1e-14)
+    grid = np.geomspace(1e-7, 1e4, 400001)
+    assert trapezoid(von_karman_psd(grid, U, L), grid) == pytest.approx(1.0, rel=2e-3)
+    assert trapezoid(davenport_psd(grid, U), grid) == pytest.approx(1.0, rel=2e-3)
+    assert davenport_psd(0.0, U) == 0.0
+
+
+@pytest.mark.parametrize("spectrum", ["von-karman", "davenport"])
+def test_wind_force_psd_and_roof_rms_recovered_from_a_long_sample(spectrum):
+    """2^19 samples (7.3 h at 0.05 s): the Welch PSD of the force within 10 % of S_F in 8 log-spaced bands from
+    0.01 Hz to 5 Hz, and the modal building's roof-acceleration RMS (after the first 300 s) within 10 % of the
+    prescribed a_rms; a 25 % wrong mean speed fails the PSD check."""
+    from elevator_sway.building import ModalSway
+    from elevator_sway.ground_motion import synthetic_wind_force, wind_force_psd
+
+    dt, n, a_rms, T1, zeta, M, U = 0.05, 2**19, 0.05, 4.0, 0.02, 2.0e7, 30.0
+    w = synthetic_wind_force((n - 1) * dt, dt, U, seed=20261218, a_rms=a_rms, T1=T1, zeta=zeta, modal_mass=M,
+                             spectrum=spectrum)
+    assert w.t.size == n and abs(w.F.mean()) < 0.05 * w.info["sigma_F"]
+    f, p = welch(w.F, fs=1 / dt, nperseg=4096)
+    edges = np.geomspace(0.01, 5.0, 9)
+    bands = [(f >= lo) & (f < hi) for lo, hi in zip(edges[:-1], edges[1:])]
+
+    def ratios(speed):
+        S = wind_force_psd(f, a_rms, T1, zeta, M, speed, spectrum=spectrum, f_max=0.5 / dt)
+        return np.array([p[m].mean() / S[m].mean() for m in bands])
+
+    assert np.all(np.abs(ratios(U) - 1) < 0.10), ratios(U)
+    assert np.any(np.abs(ratios(1.25 * U) - 1) > 0.10)
+    acc = ModalSway(wind_t=w.t, wind_force=w.F, T1=T1, zeta=zeta, modal_mass=M).acceleration(w.t)
+    assert np.sqrt(np.mean(acc[w.t > 300.0] ** 2)) == pytest.approx(a_rms, rel=0.10)
+
+
+def test_wind_seeded_and_bad_parameters_named():
+    from elevator_sway.ground_motion import synthetic_wind_force
+
+    kw = dict(duration=60.0, dt=0.05, U=25.0, a_rms=0.03, T1=5.0)
+    a, b = synthetic_wind_force(**kw, seed=1), synthetic_wind_force(**kw, seed=1)
+    assert a.F.tobytes() == b.F.tobytes() and not np.array_equal(a.F, synthetic_wind_force(**kw, seed=2).F)
+    for bad, name in [(dict(a_rms=0.0), "a_rms"), (dict(U=-1.0), "U"), (dict(dt=0.5), "dt"),
+                      (dict(spectrum="kaimal"), "spectrum"), (dict(seed=None), "seed")]:
+        with pytest.raises(GroundMotionError, match=name):
+            synthetic_wind_force(**{**kw, "seed": 1, **bad})

@@ -9,9 +9,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 __all__ = ["mode_shape", "SineSway", "TabulatedSway", "ModalSway", "SwayError", "CUBIC_PARTICIPATION",
-           "oscillator_propagator"]
+           "oscillator_propagator", "mode_shape_at", "modal_forcing", "modal_propagate", "modal_acceleration",
+           "DEFAULT_MODAL_MASS"]
+
+DEFAULT_MODAL_MASS = 2.0e7
+"""Default generalised mass of the fundamental mode with the roof-normalised shape [kg] (a 57-storey tower of
+about 1e8 kg has roughly a quarter of its mass in the mode's generalised mass)."""
 
 CUBIC_PARTICIPATION = 0.375 / 0.2357142857142857
 """Participation factor of the cubic cantilever shape psi = 1.5 s^2 - 0.5 s^3 with uniform mass:
@@ -25,6 +31,13 @@ class SwayError(ValueError):
 def mode_shape(z, H: float):
     """Cubic cantilever mode psi(z) = 1.5 (z/H)^2 - 0.5 (z/H)^3 (dimensionless; psi(H) = 1)."""
     s = np.asarray(z, dtype=float) / H
+    return 1.5 * s**2 - 0.5 * s**3
+
+
+@njit(cache=True)
+def mode_shape_at(z, H):
+    """:func:`mode_shape` at one height z [m] for compiled code (the same expression; dimensionless)."""
+    s = z / H
     return 1.5 * s**2 - 0.5 * s**3
 
 
@@ -105,6 +118,7 @@ class TabulatedSway:
         return y, np.where(inside, slope[k], 0.0)
 
 
+@njit(cache=True)
 def oscillator_propagator(omega: float, zeta: float, h: float) -> tuple[float, float, float, float, float, float]:
     """Exact step over h [s] of q'' + 2 zeta w q' + w^2 q = f with f held (w = ``omega`` [rad/s], 0 <= zeta < 1):
     (q, q')(t + h) = Phi (q, q')(t) + Gamma f. Returns (Phi11, Phi12 [s], Phi21 [1/s], Phi22, Gamma1 [s2],
@@ -123,20 +137,84 @@ def oscillator_propagator(omega: float, zeta: float, h: float) -> tuple[float, f
     return p11, p12, p21, p22, one_minus_p11 / (w * w), p12
 
 
-class ModalSway:
-    """Roof sway of the building's fundamental mode driven by a ground acceleration record (an earthquake).
+@njit(cache=True)
+def modal_forcing(ground_a, wind_force, participation, modal_mass):
+    """The modal forcing f [m/s2] of q'' + 2 zeta w q' + w^2 q = f: -participation a_g + F_wind / modal_mass, from
+    the ground acceleration a_g [m/s2] and the modal (roof-level) wind force F_wind [N] on the mode of generalised
+    mass ``modal_mass`` [kg] (roof-normalised shape)."""
+    return -participation * ground_a + wind_force / modal_mass
 
-    The roof displacement q relative to the ground obeys q'' + 2 zeta w q' + w^2 q = -participation a_g,
-    w = 2 pi / T1, from rest at t[0]; a_g is held over each sample interval (as the BuildingSway FMU holds
-    ground.a over a communication step) and each interval is stepped exactly
-    (:func:`oscillator_propagator`). ``evaluate(t)`` returns (q [m], q' [m/s]); before t[0] the roof is at
-    rest, after the last sample its acceleration is held.
+
+@njit(cache=True)
+def modal_propagate(prop, q, q_dot, f):
+    """One exact step of the modal oscillator: (q [m], q' [m/s]) after the step for which ``prop`` =
+    (Phi11, Phi12, Phi21, Phi22, Gamma1, Gamma2) is :func:`oscillator_propagator`, with the forcing f [m/s2] held."""
+    return (prop[0] * q + prop[1] * q_dot + prop[4] * f,
+            prop[2] * q + prop[3] * q_dot + prop[5] * f)
+
+
+@njit(cache=True)
+def modal_acceleration(omega, zeta, q, q_dot, f):
+    """Roof acceleration relative to the ground q'' = f - w^2 q - 2 zeta w q' [m/s2]."""
+    return -omega * omega * q - 2 * zeta * omega * q_dot + f
+
+
+@njit(cache=True)
+def _modal_states(t, forcing, omega, zeta, states):
+    """(q, q') at every sample t[i] from rest at t[0], the forcing held over each interval (propagator reused while
+    the interval length stays the same)."""
+    prop = np.zeros(6)
+    h_prop = -1.0
+    for i in range(t.size - 1):
+        h = t[i + 1] - t[i]
+        if h != h_prop:
+            prop[0], prop[1], prop[2], prop[3], prop[4], prop[5] = oscillator_propagator(omega, zeta, h)
+            h_prop = h
+        states[i + 1, 0], states[i + 1, 1] = modal_propagate(prop, states[i, 0], states[i, 1], forcing[i])
+
+
+@njit(cache=True)
+def _modal_evaluate(t_grid, states, forcing, omega, zeta, times, out):
+    """(q, q', q'') at ``times`` into out (n, 3): rest before t_grid[0]; inside an interval the exact step from its
+    start; after the last sample the last forcing held."""
+    prop = np.zeros(6)
+    for j in range(times.size):
+        tj = times[j]
+        i = np.searchsorted(t_grid, tj, side="right") - 1
+        if i < 0:
+            out[j, 0], out[j, 1], out[j, 2] = 0.0, 0.0, 0.0
+            continue
+        q, v = states[i, 0], states[i, 1]
+        if tj != t_grid[i]:
+            prop[0], prop[1], prop[2], prop[3], prop[4], prop[5] = oscillator_propagator(omega, zeta, tj - t_grid[i])
+            q, v = modal_propagate(prop, q, v, forcing[i])
+        out[j, 0], out[j, 1] = q, v
+        out[j, 2] = modal_acceleration(omega, zeta, q, v, forcing[i])
+
+
+def _held(t_src, values, t_grid):
+    """Zero-order hold of ``values`` (given at t_src) on t_grid: the last sample at or before each time, 0 before."""
+    k = np.searchsorted(t_src, t_grid, side="right") - 1
+    return np.where(k >= 0, values[np.clip(k, 0, None)], 0.0)
+
+
+class ModalSway:
+    """Roof sway of the building's fundamental mode driven by a ground acceleration record (an earthquake) and/or
+    a roof-level wind force record.
+
+    The roof displacement q relative to the ground obeys q'' + 2 zeta w q' + w^2 q = f,
+    f = -participation a_g + F_wind / modal_mass (:func:`modal_forcing`), w = 2 pi / T1, from rest at the first
+    sample; a_g and F_wind are held over each sample interval (as the BuildingSway FMU holds ground.a and wind.F
+    over a communication step) and each interval is stepped exactly (:func:`oscillator_propagator`,
+    :func:`modal_propagate`: the FMU's compiled step calls the same functions). With both records the forcing
+    changes at the samples of either. ``evaluate(t)`` returns (q [m], q' [m/s]); before the first sample the roof
+    is at rest, after the last one the last forcing is held.
 
     Parameters
     ----------
-    t : array of float
-        Strictly increasing sample times [s].
-    ground_a : array of float
+    t : array of float, optional
+        Strictly increasing sample times of the ground record [s].
+    ground_a : array of float, optional
         Ground acceleration at those times [m/s2].
     T1 : float
         Period of the fundamental mode [s].
@@ -144,37 +222,72 @@ class ModalSway:
         Damping ratio of the mode, in [0, 1).
     participation : float
         Modal participation factor (default: the cubic shape's, :data:`CUBIC_PARTICIPATION`).
+    wind_t, wind_force : array of float, optional
+        Sample times [s] and the modal (roof-level) wind force [N] of a wind record.
+    modal_mass : float
+        Generalised mass of the mode (roof-normalised shape) [kg], > 0: divides the wind force.
     """
 
-    def __init__(self, t, ground_a, T1: float = 4.0, zeta: float = 0.02,
-                 participation: float = CUBIC_PARTICIPATION) -> None:
-        t, a = _checked_series("ground acceleration record", t, "ground_a", ground_a)
+    def __init__(self, t=None, ground_a=None, T1: float = 4.0, zeta: float = 0.02,
+                 participation: float = CUBIC_PARTICIPATION, *, wind_t=None, wind_force=None,
+                 modal_mass: float = DEFAULT_MODAL_MASS) -> None:
+        if (t is None) != (ground_a is None) or (wind_t is None) != (wind_force is None):
+            raise SwayError("give a record's times and values together (t with ground_a, wind_t with wind_force)")
+        if t is None and wind_t is None:
+            raise SwayError("a modal building needs a ground acceleration record, a wind force record, or both")
         if not (math.isfinite(T1) and T1 > 0):
             raise SwayError(f"T1 = {T1!r} must be a finite number > 0 [s]")
         if not (math.isfinite(zeta) and 0 <= zeta < 1):
             raise SwayError(f"zeta = {zeta!r} must lie in [0, 1)")
-        self.t, self.ground_a = t, a
+        if not (math.isfinite(participation) and participation >= 0):
+            raise SwayError(f"participation = {participation!r} must be a finite number >= 0")
+        if not (math.isfinite(modal_mass) and modal_mass > 0):
+            raise SwayError(f"modal_mass = {modal_mass!r} must be a finite number > 0 [kg]")
+        grids = []
+        if t is not None:
+            t, a = _checked_series("ground acceleration record", t, "ground_a", ground_a)
+            grids.append(t)
+        if wind_t is not None:
+            wind_t, wind_force = _checked_series("wind force record", wind_t, "wind_force", wind_force)
+            grids.append(wind_t)
+        grid = grids[0] if len(grids) == 1 else np.union1d(*grids)
+        self.t = grid
+        self.ground_a = _held(t, a, grid) if t is not None else np.zeros(grid.size)
+        self.wind_force = _held(wind_t, wind_force, grid) if wind_t is not None else np.zeros(grid.size)
         self.omega, self.zeta, self.participation = 2 * math.pi / T1, float(zeta), float(participation)
-        self.forcing = -self.participation * a
-        self.states = np.zeros((t.size, 2))  # (q, q') at the samples
-        for i in range(t.size - 1):
-            self.states[i + 1] = self._step(self.states[i], self.forcing[i], t[i + 1] - t[i])
+        self.modal_mass = float(modal_mass)
+        self.forcing = np.array([modal_forcing(ga, fw, self.participation, self.modal_mass)
+                                 for ga, fw in zip(self.ground_a.tolist(), self.wind_force.tolist())])
+        self.states = np.zeros((grid.size, 2))  # (q, q') at the samples
+        _modal_states(grid, self.forcing, self.omega, self.zeta, self.states)
 
-    def _step(self, x, f, h):
-        p11, p12, p21, p22, g1, g2 = oscillator_propagator(self.omega, self.zeta, h)
-        return np.array([p11 * x[0] + p12 * x[1] + g1 * f, p21 * x[0] + p22 * x[1] + g2 * f])
+    @classmethod
+    def from_parameters(cls, params, ground=None, wind=None) -> ModalSway:
+        """The modal building of ``params`` (T1, zeta_building, participation, modal_mass) driven by ``ground``
+        (an object with ``t`` [s] and ``a`` [m/s2], e.g. :class:`elevator_sway.ground_motion.GroundMotion`) and/or
+        ``wind`` (``t`` [s] and ``F`` [N], e.g. :class:`elevator_sway.ground_motion.WindForce`)."""
+        return cls(None if ground is None else ground.t, None if ground is None else ground.a, params.T1,
+                   params.zeta_building, params.participation,
+                   wind_t=None if wind is None else wind.t, wind_force=None if wind is None else wind.F,
+                   modal_mass=params.modal_mass)
+
+    def motion(self, t) -> np.ndarray:
+        """(q [m], q' [m/s], q'' [m/s2]) relative to the ground at times ``t`` [s], as an array (n, 3)."""
+        times = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)).ravel())
+        out = np.empty((times.size, 3))
+        _modal_evaluate(self.t, self.states, self.forcing, self.omega, self.zeta, times, out)
+        return out
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
-        t = np.asarray(t, dtype=float)
-        q, v = np.zeros(t.shape), np.zeros(t.shape)
-        k = np.searchsorted(self.t, t.ravel(), side="right") - 1
-        for j, (i, tj) in enumerate(zip(k.tolist(), t.ravel().tolist())):
-            if i < 0:
-                continue
-            x = self.states[i] if tj == self.t[i] else self._step(self.states[i], self.forcing[i], tj - self.t[i])
-            q.flat[j], v.flat[j] = x
-        return q, v
+        """(roof displacement q [m], velocity q' [m/s]) relative to the ground at times ``t`` [s]."""
+        shape = np.shape(t)
+        m = self.motion(t)
+        return m[:, 0].reshape(shape), m[:, 1].reshape(shape)
+
+    def acceleration(self, t) -> np.ndarray:
+        """Roof acceleration relative to the ground q'' [m/s2] at times ``t`` [s]."""
+        return self.motion(t)[:, 2].reshape(np.shape(t))
 
     def __repr__(self) -> str:
         return (f"ModalSway({self.t.size} samples, T1={2 * math.pi / self.omega:g}, zeta={self.zeta}, "
-                f"participation={self.participation:g})")
+                f"participation={self.participation:g}, modal_mass={self.modal_mass:g})")

@@ -57,7 +57,7 @@ def _experiment_arg(name: str) -> str:
 
 
 def output_stem(experiment_name: str, sets: list[str] | None = None, sway_csv: str | None = None,
-                name: str | None = None) -> str:
+                name: str | None = None, ground_csv: str | None = None, wind_csv: str | None = None) -> str:
     """File name (without suffix) of a run's outputs: ``name`` if given, else the experiment's name followed by
     what changed it, e.g. ``stationary-bottom--A_roof=0.2--landing=28`` (``--sway=FILE`` for a sway record), so
     that a run with ``--set`` does not replace the default run's files. ``--duration`` and
@@ -69,6 +69,10 @@ def output_stem(experiment_name: str, sets: list[str] | None = None, sway_csv: s
     parts = [experiment_name] + ["".join(item.split()) for item in (sets or [])]
     if sway_csv:
         parts.append(f"sway={Path(sway_csv).stem}")
+    if ground_csv:
+        parts.append(f"ground={Path(ground_csv).stem}")
+    if wind_csv:
+        parts.append(f"wind={Path(wind_csv).stem}")
     return "--".join(part.replace("/", "_") for part in parts)
 
 
@@ -104,6 +108,8 @@ def announce_compile() -> None:
 def summary_of_result(result) -> tuple[dict, dict | None, dict]:
     """(peaks, low-passed force peaks, plate impulses) of an in-memory result, for :func:`print_summary`."""
     peaks = measures.peaks(result)
+    if "rope.y_max" in result.columns:
+        peaks.update(measures.clearance_measures(result))
     imp = measures.impact_measures(result)
     lowpass = {s: imp["shoe.F_lp_" + s] for s in measures.SHOES}
     impulse = {s: imp["plate.impulse_total_" + s] for s in measures.SHOES}
@@ -118,6 +124,10 @@ def summary_of_extremes(lo_hi: dict) -> tuple[dict, None, dict]:
         peaks["plate.P_" + s] = lo_hi["plate.P_" + s][1]
         peaks["plate.gap_" + s] = lo_hi["plate.gap_" + s][0]
     impulse = {s: lo_hi["plate.J_" + s][1] - lo_hi["plate.J_" + s][0] for s in measures.SHOES}  # J only grows
+    if "rope.y_max" in lo_hi:  # (cumulative columns: their range is what the run added)
+        peaks["rope.y_max"] = lo_hi["rope.y_max"][1]
+        for k in ("rope.exceedances", "rope.exceed_time"):
+            peaks[k] = lo_hi[k][1] - lo_hi[k][0]
     return peaks, None, impulse
 
 
@@ -126,7 +136,9 @@ def print_summary(title: str, timing: str, peaks: dict, lowpass: dict | None, im
 
     ``peaks``: |rope.y_mid| [m], |car.y| [m], |car.a_y| [m/s2], max shoe.F_* and plate.P_* [N], min plate.gap_* [m];
     ``lowpass``: per shoe the peak of the 20 Hz low-passed force [N] (None: not available, printed as -);
-    ``impulse``: per shoe the total plate impulse [N.s].
+    ``impulse``: per shoe the total plate impulse [N.s]; with ``rope.y_max`` [m] in ``peaks`` (and
+    ``rope.exceedances``, ``rope.exceed_time`` [s], optionally ``rope.x_at_max`` [m] and ``clearance`` [m]) a
+    line on the rope along its length.
     """
     print(title)
     print(f"  {timing}")
@@ -138,11 +150,81 @@ def print_summary(title: str, timing: str, peaks: dict, lowpass: dict | None, im
         print(f"  {s:<4} {peaks['shoe.F_' + s]:11.1f} {lp} {peaks['plate.P_' + s]:11.1f} "
               f"{impulse[s]:21.4f} {1e3 * peaks['plate.gap_' + s]:14.3f}")
     _warn_deep_contact(min(peaks["plate.gap_" + s] for s in measures.SHOES))
+    if "rope.y_max" in peaks:
+        where = f" at {peaks['rope.x_at_max']:.1f} m from the sheave" if "rope.x_at_max" in peaks else ""
+        clearance = f" {peaks['clearance']:g} m" if "clearance" in peaks else ""
+        print(f"  rope along its length: peak |y - hoistway| {peaks['rope.y_max']:.4f} m{where}; clearance"
+              f"{clearance} exceeded {peaks['rope.exceedances']:.0f} times, {peaks['rope.exceed_time']:.2f} s in all")
     print(f"  {written}")
 
 
 def _experiment_list() -> str:
     return "\n".join(f"  {name:<22} {exp.summary}" for name, exp in EXPERIMENTS.items())
+
+
+def add_sway_file_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options that replace the paper's sine by a record: --sway-csv (roof motion), or the modal building
+    (Parameters T1, zeta_building, participation, modal_mass) driven by --ground-csv and/or --wind-csv."""
+    parser.add_argument("--sway-csv", metavar="FILE",
+                        help="roof sway from a CSV with columns time [s], y_roof [m] (optional v_roof [m/s])")
+    parser.add_argument("--ground-csv", metavar="FILE",
+                        help="ground acceleration record driving the modal building (period T1, damping "
+                             "zeta_building, participation): a PEER .AT2 file (by its suffix, in g) or a two-column "
+                             "CSV time [s], acceleration")
+    parser.add_argument("--ground-units", choices=("m/s2", "g"), default=None,
+                        help="units of the --ground-csv CSV's acceleration (default m/s2; an .AT2 file is in g)")
+    parser.add_argument("--ground-scale", type=float, default=1.0, metavar="FACTOR",
+                        help="scale factor on the ground record (> 0, default 1)")
+    parser.add_argument("--baseline", action="store_true",
+                        help="subtract the ground record's time-weighted mean (baseline correction)")
+    parser.add_argument("--wind-csv", metavar="FILE",
+                        help="modal (roof-level) wind force on the modal building (modal_mass): a two-column CSV "
+                             "time [s], force [N]")
+
+
+def sway_from_files(params: Parameters, args: argparse.Namespace):
+    """(sway signal, what it is, (t_first, t_last) [s]) from the --sway-csv / --ground-csv / --wind-csv options,
+    or None when none is given. Raises ParameterError for a combination that makes no sense."""
+    from .building import ModalSway
+    from .ground_motion import read_ground_motion, read_wind_csv
+
+    ground, wind = getattr(args, "ground_csv", None), getattr(args, "wind_csv", None)
+    if args.sway_csv and (ground or wind):
+        raise ParameterError("--sway-csv gives the roof motion itself; it cannot be combined with --ground-csv or "
+                             "--wind-csv, which drive the modal building")
+    if not ground and (args.ground_units is not None or args.ground_scale != 1.0 or args.baseline):
+        raise ParameterError("--ground-units, --ground-scale and --baseline apply to a --ground-csv record")
+    if args.sway_csv:
+        sway = tabulated_sway_from_csv(args.sway_csv)
+        return sway, f"roof sway from {Path(args.sway_csv).name}", (float(sway.t[0]), float(sway.t[-1]))
+    if not (ground or wind):
+        return None
+    rec = read_ground_motion(ground, units=args.ground_units, scale=args.ground_scale,
+                             baseline_correct=args.baseline) if ground else None
+    force = read_wind_csv(wind) if wind else None
+    sway = ModalSway.from_parameters(params, rec, force)
+    what = " and ".join(w for w in (f"ground motion {Path(ground).name}" if ground else "",
+                                    f"wind force {Path(wind).name}" if wind else "") if w)
+    what = (f"modal building (T1 = {params.T1:g} s, zeta = {params.zeta_building:g}) under {what}"
+            + (f", PGA {rec.pga:.3g} m/s2" if rec is not None else ""))
+    return sway, what, (float(sway.t[0]), float(sway.t[-1]))
+
+
+def apply_sway_files(scenario, params: Parameters, args: argparse.Namespace) -> None:
+    """Put the sway of the --sway-csv / --ground-csv / --wind-csv options into ``scenario`` (in place) and warn
+    when the records do not cover the run."""
+    got = sway_from_files(params, args)
+    if got is None:
+        return
+    scenario.sway, what, (t0, t1) = got
+    kept = scenario.description.split(", sine sway")[0]
+    scenario.description = f"{kept}, {what}"
+    if t0 > 0.0 or t1 < scenario.duration:
+        names = " and ".join(Path(f).name for f in (args.sway_csv, getattr(args, "ground_csv", None),
+                                                     getattr(args, "wind_csv", None)) if f)
+        held = "holds its first or last value" if args.sway_csv else "is at rest before it and keeps its last forcing"
+        print(f"warning: the record {names} covers [{t0:g}, {t1:g}] s and the run [0, {scenario.duration:g}] s: "
+              f"outside the record the roof {held}", file=sys.stderr)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -153,16 +235,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.duration is not None:
         settings["duration"] = args.duration
     scenario = experiment(args.experiment, params, **settings)
-    if args.sway_csv:
-        scenario.sway = tabulated_sway_from_csv(args.sway_csv)
-        kept = scenario.description.split(", sine sway")[0]
-        scenario.description = f"{kept}, roof sway from {Path(args.sway_csv).name}"
-        t0, t1 = float(scenario.sway.t[0]), float(scenario.sway.t[-1])
-        if t0 > 0.0 or t1 < scenario.duration:
-            print(f"warning: the record {Path(args.sway_csv).name} covers [{t0:g}, {t1:g}] s and the run "
-                  f"[0, {scenario.duration:g}] s: outside the record the roof holds its first or last value "
-                  "(at rest)", file=sys.stderr)
-    stem = output_stem(args.experiment, args.set, args.sway_csv, args.name)
+    apply_sway_files(scenario, params, args)
+    stem = output_stem(args.experiment, args.set, args.sway_csv, args.name, args.ground_csv, args.wind_csv)
     csv_path, png_path = output_paths(args.out, stem)
     announce_compile()
     if args.stream or scenario.duration > STREAM_ABOVE:
@@ -365,8 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     run.add_argument("--output-interval", type=float, help="sample spacing of the CSV [s] (default 0.005)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
-    run.add_argument("--sway-csv", metavar="FILE",
-                     help="roof sway from a CSV with columns time [s], y_roof [m] (optional v_roof [m/s])")
+    add_sway_file_arguments(run)
     run.add_argument("--stream", action="store_true",
                      help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")
     run.set_defaults(func=_cmd_run)

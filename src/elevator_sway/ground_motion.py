@@ -26,7 +26,11 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["STANDARD_GRAVITY", "GroundMotion", "GroundMotionError", "read_at2", "read_ground_csv",
+from .building import DEFAULT_MODAL_MASS
+
+__all__ = ["STANDARD_GRAVITY", "GroundMotion", "GroundMotionError", "read_at2", "read_ground_csv", "WindForce",
+           "read_wind_csv", "read_ground_motion", "von_karman_psd", "davenport_psd", "roof_acceleration_gain",
+           "wind_force_psd", "synthetic_wind_force", "WIND_SPECTRA",
            "kanai_tajimi_psd", "saragoni_hart_envelope", "trapezoid_envelope", "synthetic_ground_motion"]
 
 STANDARD_GRAVITY = 9.80665
@@ -253,7 +257,17 @@ def read_ground_csv(path, *, units: str = "m/s2", scale: float = 1.0, baseline_c
     if units not in ("m/s2", "g"):
         raise GroundMotionError(f"units = {units!r} must be 'm/s2' or 'g'")
     src = str(path)
-    with open(path, encoding="utf-8", errors="strict") as fh:
+    t, acc, title = _read_two_columns(src, "acceleration")
+    steps = np.diff(t)
+    dt = float(np.mean(steps)) if np.all(np.abs(steps - steps[0]) <= 1e-9 * abs(steps[0])) else None
+    return _finish(t, acc, dt=dt, title=title, source=src, file_units=units, scale=scale,
+                   baseline_correct=baseline_correct, g=g)
+
+
+def _read_two_columns(src: str, second: str) -> tuple[np.ndarray, np.ndarray, str]:
+    """(t [s], values, title) of a two-column CSV (time, ``second``): the strict parser of :func:`read_ground_csv`
+    and :func:`read_wind_csv`; GroundMotionError naming the file, line and field."""
+    with open(src, encoding="utf-8", errors="strict") as fh:
         lines = fh.read().splitlines()
     ts: list[float] = []
     acc: list[float] = []
@@ -268,26 +282,66 @@ def read_ground_csv(path, *, units: str = "m/s2", scale: float = 1.0, baseline_c
             first = False
             if len(fields) != 2:
                 raise GroundMotionError(f"{src}:{lineno}: the header has {len(fields)} fields; expected 2 "
-                                        f"(time [s], acceleration)")
+                                        f"(time [s], {second})")
             title = f"{Path(src).stem} ({', '.join(fields)})"
             continue
         first = False
         if len(fields) != 2:
-            raise GroundMotionError(f"{src}:{lineno}: {len(fields)} fields; expected 2 (time [s], acceleration)")
+            raise GroundMotionError(f"{src}:{lineno}: {len(fields)} fields; expected 2 (time [s], {second})")
         where = f"{src}:{lineno}"
         t_i = _number(fields[0], where, "'time'")
-        a_i = _number(fields[1], where, "'acceleration'")
+        a_i = _number(fields[1], where, f"'{second}'")
         if ts and t_i <= ts[-1]:
             raise GroundMotionError(f"{where}: field 'time' = {fields[0]!r} does not increase (previous {ts[-1]!r})")
         ts.append(t_i)
         acc.append(a_i)
     if len(ts) < 2:
         raise GroundMotionError(f"{src}: needs at least two samples (found {len(ts)})")
-    t = np.array(ts)
-    steps = np.diff(t)
-    dt = float(np.mean(steps)) if np.all(np.abs(steps - steps[0]) <= 1e-9 * abs(steps[0])) else None
-    return _finish(t, np.array(acc), dt=dt, title=title, source=src, file_units=units, scale=scale,
-                   baseline_correct=baseline_correct, g=g)
+    return np.array(ts), np.array(acc), title
+
+
+def read_ground_motion(path, *, units: str | None = None, scale: float = 1.0,
+                       baseline_correct: bool = False) -> GroundMotion:
+    """Read a ground-acceleration record by its suffix: ``.AT2`` (any case) with :func:`read_at2`, anything else
+    as a two-column CSV with :func:`read_ground_csv` (``units`` "m/s2", the default, or "g"). An AT2 file states
+    its units itself (g); ``units="m/s2"`` for one is refused. Returns a :class:`GroundMotion` in m/s2."""
+    if Path(str(path)).suffix.lower() == ".at2":
+        if units not in (None, "g"):
+            raise GroundMotionError(f"{path}: units = {units!r}: a PEER .AT2 file is in g (its line 3 says so)")
+        return read_at2(path, scale=scale, baseline_correct=baseline_correct)
+    return read_ground_csv(path, units=units or "m/s2", scale=scale, baseline_correct=baseline_correct)
+
+
+@dataclass(frozen=True, eq=False)
+class WindForce:
+    """A modal (roof-level) wind force record F(t) on the building's fundamental mode.
+
+    Attributes: ``t`` sample times [s], strictly increasing; ``F`` force [N]; ``title``; ``source`` (the file, or
+    None for a synthetic record); ``info`` (the generator's parameters and measured figures).
+    """
+
+    t: np.ndarray
+    F: np.ndarray
+    title: str
+    source: str | None
+    info: dict = field(default_factory=dict)
+
+
+def read_wind_csv(path, *, scale: float = 1.0) -> WindForce:
+    """Read a two-column CSV wind record: time [s], modal (roof-level) wind force [N] on the fundamental mode.
+
+    The same strict format as :func:`read_ground_csv` (one optional header row, ``#`` comments, two
+    comma-separated numbers per row, times strictly increasing). ``scale`` (> 0) multiplies the force.
+
+    Returns
+    -------
+    WindForce
+        t [s], F [N], title, source (the path).
+    """
+    scale = _check_factor("scale", scale)
+    src = str(path)
+    t, force, title = _read_two_columns(src, "force")
+    return WindForce(t=t, F=force * scale, title=title, source=src, info={"scale": scale})
 
 
 # ---------------------------------------------------------------- Kanai-Tajimi / Clough-Penzien
@@ -489,3 +543,154 @@ def synthetic_ground_motion(duration: float, dt: float, T_g: float, *, seed, zet
     title = (f"synthetic KT-CP ground motion T_g={T_g:g} s zeta_g={zeta_g:g} T_f={T_f:g} s zeta_f={zeta_f:g} "
              f"envelope={envelope} seed={info['seed']}")
     return GroundMotion(t=t, a=a, dt=dt, npts=n, title=title, source=None, info=info)
+
+
+# ---------------------------------------------------------------- wind: gust spectra and the modal wind force
+
+WIND_SPECTRA = ("von-karman", "davenport")
+
+
+def von_karman_psd(f, U: float, L_u: float = 300.0):
+    """Von Kármán's one-sided PSD of the along-wind gust u' with unit variance, S_u(f) [1/Hz]:
+
+    S_u(f) = 4 (L_u / U) / (1 + 70.8 (f L_u / U)^2)^(5/6)
+
+    (von Kármán 1948; in this form ESDU 74031 / 85020 and Simiu & Scanlan, Wind Effects on Structures, 3rd ed.
+    1996, eq. 2.3.32). Its integral over f in [0, inf) is 1.
+
+    Parameters
+    ----------
+    f : array_like
+        Frequencies [Hz], >= 0.
+    U : float
+        Mean wind speed at the building's height [m/s], > 0.
+    L_u : float
+        Integral length scale of the along-wind turbulence [m], > 0 (EN 1991-1-4 takes 300 m at 200 m height).
+
+    Returns
+    -------
+    ndarray
+        S_u(f) [1/Hz] (multiply by sigma_u^2 [(m/s)^2] for the gust PSD [(m/s)^2/Hz]).
+    """
+    U = _positive("U", U, "m/s")
+    L_u = _positive("L_u", L_u, "m")
+    n = np.asarray(f, dtype=float) * L_u / U
+    return 4.0 * (L_u / U) / (1.0 + 70.8 * n * n) ** (5.0 / 6.0)
+
+
+def davenport_psd(f, U10: float):
+    """Davenport's (1961) one-sided PSD of the along-wind gust with unit variance, S_u(f) [1/Hz]:
+
+    f S_u(f) / (kappa U10^2) = 4 x^2 / (1 + x^2)^(4/3),  x = 1200 f / U10,
+
+    whose variance is 6 kappa U10^2; divided by it, S_u(f) = (2/3) x^2 / (f (1 + x^2)^(4/3)) (Davenport, Q. J. R.
+    Meteorol. Soc. 87, 1961; Simiu & Scanlan 1996, eq. 2.3.28). Independent of height; U10 is the mean speed
+    at 10 m [m/s]. S_u(0) = 0.
+
+    Returns
+    -------
+    ndarray
+        S_u(f) [1/Hz], shaped like ``f``.
+    """
+    U10 = _positive("U10", U10, "m/s")
+    f = np.asarray(f, dtype=float)
+    x = 1200.0 * f / U10
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (2.0 / 3.0) * x * x / (f * (1.0 + x * x) ** (4.0 / 3.0))
+    return np.where(f > 0, s, 0.0)
+
+
+def _gust_psd(f, spectrum: str, U: float, L_u: float):
+    if spectrum == "von-karman":
+        return von_karman_psd(f, U, L_u)
+    if spectrum == "davenport":
+        return davenport_psd(f, U)
+    raise GroundMotionError(f"spectrum = {spectrum!r} must be one of {list(WIND_SPECTRA)}")
+
+
+def roof_acceleration_gain(f, T1: float, zeta: float):
+    """|H(f)|^2 of the modal building from the modal forcing F / M [m/s2] to the roof acceleration q'' [m/s2]:
+    W^4 / ((w^2 - W^2)^2 + (2 zeta w W)^2), W = 2 pi f, w = 2 pi / T1 (dimensionless)."""
+    W = 2 * np.pi * np.asarray(f, dtype=float)
+    w = 2 * np.pi / _positive("T1", T1, "s")
+    return W**4 / ((w * w - W * W) ** 2 + (2 * zeta * w * W) ** 2)
+
+
+def wind_force_psd(f, a_rms: float, T1: float, zeta: float, modal_mass: float, U: float, *,
+                   spectrum: str = "von-karman", L_u: float = 300.0, f_max: float | None = None):
+    """One-sided PSD S_F(f) [N^2/Hz] of the fluctuating modal wind force that :func:`synthetic_wind_force` draws:
+    the gust spectrum (quasi-steady drag, F' = rho C_D A U u', so S_F = c^2 S_u with the aerodynamic admittance
+    taken as 1), scaled so that the modal building (T1 [s], zeta, modal_mass [kg]) has the roof acceleration
+    RMS ``a_rms`` [m/s2]: c^2 = a_rms^2 M^2 / integral_0^f_max |H(f)|^2 S_u(f) df (:func:`roof_acceleration_gain`;
+    f_max the Nyquist frequency of the record, default 50 / T1)."""
+    a_rms = _positive("a_rms", a_rms, "m/s2")
+    modal_mass = _positive("modal_mass", modal_mass, "kg")
+    if not (math.isfinite(zeta) and 0 < zeta < 1):
+        raise GroundMotionError(f"zeta = {zeta!r} must lie in (0, 1)")
+    f_max = 50.0 / T1 if f_max is None else _positive("f_max", f_max, "Hz")
+    grid = np.linspace(0.0, f_max, 200001)
+    integrand = roof_acceleration_gain(grid, T1, zeta) * _gust_psd(grid, spectrum, U, L_u)
+    variance = float(np.sum(0.5 * (integrand[1:] + integrand[:-1]) * np.diff(grid)))
+    c2 = (a_rms * modal_mass) ** 2 / variance
+    return c2 * _gust_psd(f, spectrum, U, L_u)
+
+
+def synthetic_wind_force(duration: float, dt: float, U: float, *, seed, a_rms: float, T1: float,
+                         zeta: float = 0.02, modal_mass: float = DEFAULT_MODAL_MASS, spectrum: str = "von-karman",
+                         L_u: float = 300.0) -> WindForce:
+    """A seeded fluctuating modal (roof-level) wind force F(t) [N] from a standard gust spectrum, scaled so that
+    the modal building gives the RMS roof acceleration ``a_rms`` [m/s2] (a narrow-band random sway at T1).
+
+    Gaussian white noise of one-sided PSD 1 (variance 1 / (2 dt) per sample) is filtered at the FFT frequencies
+    by sqrt(S_F(f)) (:func:`wind_force_psd`), so that the stationary record has the one-sided PSD S_F; the mean
+    wind's static force is not part of it (F has zero mean). The building starts at rest, so its response
+    becomes stationary after a few 1 / (zeta w) (about 30 s at T1 = 4 s, zeta = 0.02).
+
+    Parameters
+    ----------
+    duration, dt : float
+        Record length and step [s] (dt <= T1 / 20).
+    U : float
+        Mean wind speed [m/s]: at the building's height for von Kármán, at 10 m for Davenport.
+    seed : int or numpy.random.Generator
+        Required: the same seed gives the same record bit for bit.
+    a_rms : float
+        RMS roof acceleration of the stationary response [m/s2], > 0 (e.g. 0.05 m/s2, 5 milli-g).
+    T1, zeta, modal_mass : float
+        The modal building: period [s], damping ratio, generalised mass [kg] (``Parameters`` T1, zeta_building,
+        modal_mass).
+    spectrum : {"von-karman", "davenport"}
+    L_u : float
+        Von Kármán's integral length scale [m].
+
+    Returns
+    -------
+    WindForce
+        t = i dt [s], F [N]; ``info`` holds the parameters and ``sigma_F`` [N], the force's RMS by its PSD.
+    """
+    duration = _positive("duration", duration, "s")
+    dt = _positive("dt", dt, "s")
+    T1 = _positive("T1", T1, "s")
+    if dt > T1 / 20:
+        raise GroundMotionError(f"dt = {dt!r} must be <= T1 / 20 = {T1 / 20!r} [s] to resolve the building's period")
+    if spectrum not in WIND_SPECTRA:
+        raise GroundMotionError(f"spectrum = {spectrum!r} must be one of {list(WIND_SPECTRA)}")
+    if isinstance(seed, np.random.Generator):
+        rng = seed
+    elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+        rng = np.random.default_rng(int(seed))
+    else:
+        raise GroundMotionError(f"seed = {seed!r} must be an int or a numpy.random.Generator (no unseeded wind)")
+    n = int(round(duration / dt)) + 1
+    f = np.fft.rfftfreq(n, dt)
+    S = wind_force_psd(f, a_rms, T1, zeta, modal_mass, U, spectrum=spectrum, L_u=L_u, f_max=0.5 / dt)
+    w = rng.standard_normal(n) * math.sqrt(1.0 / (2.0 * dt))
+    force = np.fft.irfft(np.fft.rfft(w) * np.sqrt(S), n)
+    t = np.arange(n) * dt
+    sigma_F = math.sqrt(float(np.sum(0.5 * (S[1:] + S[:-1]) * np.diff(f))))
+    info = dict(spectrum=spectrum, U=U, L_u=L_u if spectrum == "von-karman" else None, a_rms=a_rms, T1=T1,
+                zeta=zeta, modal_mass=modal_mass, sigma_F=sigma_F,
+                seed=seed if not isinstance(seed, np.random.Generator) else "Generator")
+    title = (f"synthetic {spectrum} wind force U={U:g} m/s a_rms={a_rms:g} m/s2 T1={T1:g} s zeta={zeta:g} "
+             f"seed={info['seed']}")
+    return WindForce(t=t, F=force, title=title, source=None, info=info)

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import filters
 
-__all__ = ["peaks", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
+__all__ = ["peaks", "clearance_measures", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
            "steady_force_amplitude", "steady_window", "SHOES", "DEFAULT_CUTOFF"]
 
 SHOES = ("UL", "UR", "LL", "LR")
@@ -38,7 +38,34 @@ def peaks(result) -> dict[str, float]:
         out[f"plate.P_{s}"] = float(result[f"plate.P_{s}"].max())
     for s in SHOES:
         out[f"plate.gap_{s}"] = float(result[f"plate.gap_{s}"].min())
+    if "rope.y_max" in result.columns:
+        out["rope.y_max"] = float(result["rope.y_max"].max())
     return out
+
+
+def clearance_measures(result, clearance: float | None = None) -> dict[str, float]:
+    """The rope along its length against the hoistway's clearance, from the ``rope.y_max`` column.
+
+    ``clearance`` [m] defaults to the run's ``Parameters.clearance``. A sample exceeds when rope.y_max >
+    clearance; the time of an exceedance is the output intervals that end at exceeding samples (the rule by
+    which the solver accumulates ``rope.exceed_time`` and ``rope.exceedances``).
+
+    Returns ``rope.y_max`` [m] (the peak over the run), ``rope.x_at_max`` [m] (distance from the sheave at that
+    peak), ``rope.t_at_max`` [s], ``clearance`` [m], ``rope.exceedances`` (episodes of consecutive exceeding
+    samples), ``rope.exceed_time`` [s], ``rope.first_exceedance`` [s] (nan if none).
+    """
+    c = float(result.params.clearance if clearance is None else clearance)
+    if not (np.isfinite(c) and c > 0):
+        raise ValueError(f"clearance = {clearance!r} must be a finite number > 0 [m]")
+    t, y = result["time"], result["rope.y_max"]
+    k = int(np.argmax(y))
+    over = y > c
+    starts = over & ~np.concatenate([[False], over[:-1]])
+    time_over = float(np.sum(np.diff(t)[over[1:]]))
+    first = float(t[np.argmax(over)]) if over.any() else float("nan")
+    return {"rope.y_max": float(y[k]), "rope.x_at_max": float(result["rope.x_at_max"][k]), "rope.t_at_max": float(t[k]),
+            "clearance": c, "rope.exceedances": float(starts.sum()), "rope.exceed_time": time_over,
+            "rope.first_exceedance": first}
 
 
 def interval_mean_force(result, name: str, grid: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

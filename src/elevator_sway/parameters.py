@@ -15,6 +15,8 @@ import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
+from .building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS
+
 __all__ = ["Parameters", "ParameterError", "parameter_table"]
 
 
@@ -70,6 +72,14 @@ class Parameters:
     n_landings: int = _p(55, "1", "number of landings served", 2, 1000)
     T1: float = _p(4.0, "s", "building fundamental period", 0.2, 30.0)
     A_roof: float = _p(0.1, "m", "roof sway amplitude of the paper's sine", 0.0, 5.0)
+    zeta_building: float = _p(0.02, "1", "damping ratio of the building's fundamental mode (modal building: ground "
+                              "motion, wind)", 0.0, 0.99)
+    participation: float = _p(CUBIC_PARTICIPATION, "1", "participation factor of the ground motion at the roof "
+                              "(1.591: cubic cantilever shape, uniform mass)", 0.0, 10.0)
+    modal_mass: float = _p(DEFAULT_MODAL_MASS, "kg", "generalised mass of the fundamental mode (roof-normalised "
+                           "shape) that a roof-level wind force drives", 1.0, 1e12)
+    clearance: float = _p(0.3, "m", "free lateral distance from the rope to the hoistway (rope.y_max beyond it is "
+                          "an exceedance) [choice]", 0.0, 10.0, lo_open=True)
     # --- numerics (MODEL.md §3, §6, §9) ---
     n_rope_segments: int = _p(200, "1", "rope segments N (xi grid); 200 converges the lower-shoe forces of a run", 4, 2000)
     n_rail_modes: int = _p(138, "1", "rail modes kept per rail (138 = the two lowest bands, up to 126 Hz)", 1, 5000)

@@ -22,31 +22,37 @@ import numpy as np
 from numba import njit
 
 from . import rope, system, zhai
+from .building import mode_shape_at
 from .inputs import INPUT_OK, InputError, first_broken_input, input_error, input_limits, input_rule_broken
 from .parameters import ParameterError, Parameters
 from .profile import A_MAX_LIMIT
 from .slots import indices, offsets
 from .system import S_DELTA, S_FORCE, S_LIFT, S_MODAL, S_P, S_PLATE, S_UNCONVERGED
 
-__all__ = ["COLUMNS", "Solver", "DivergenceError", "InputError", "check_input_row", "stability_bound", "automatic_dt",
-           "choose_dt",
-           "advance"]
+__all__ = ["COLUMNS", "Solver", "rope_peak", "DivergenceError", "InputError", "check_input_row", "stability_bound",
+           "automatic_dt", "choose_dt", "advance"]
 
 COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"]
            + [f"shoe.F_{s}" for s in system.SHOES] + [f"plate.P_{s}" for s in system.SHOES]
            + [f"plate.gap_{s}" for s in system.SHOES]
            + ["drive.l", "drive.v", "drive.a", "building.y_roof", "rope.T_top", "rope.F_car"]
-           + [f"shoe.J_{s}" for s in system.SHOES] + [f"plate.J_{s}" for s in system.SHOES] + ["solver.splits"])
+           + [f"shoe.J_{s}" for s in system.SHOES] + [f"plate.J_{s}" for s in system.SHOES] + ["solver.splits"]
+           + ["rope.y_max", "rope.x_at_max", "rope.exceed_time", "rope.exceedances"])
 """Recorded columns (SI): time [s], rope midpoint [m], car y [m], theta [rad], a_y [m/s2], shoe forces F [N],
 plate forces P [N], plate gaps s [m], rope length l [m], v [m/s], a [m/s2], roof sway [m], rope tension at the
-sheave [N], rope pull on the car [N], cumulative impulses of F and P [N.s], cumulative breakpoint splits."""
+sheave [N], rope pull on the car [N], cumulative impulses of F and P [N.s], cumulative breakpoint splits; the
+rope along its length (:func:`rope_peak`): the largest |lateral displacement| of a rope node relative to the
+hoistway [m], its distance from the sheave [m], and, against ``Parameters.clearance``, the cumulative time [s]
+and count of exceedances, judged at the recorded samples."""
 UNITS = (["s", "m", "m", "rad", "m/s2"] + ["N"] * 8 + ["m"] * 4 + ["m", "m/s", "m/s2", "m", "N", "N"]
-         + ["N.s"] * 8 + ["1"])
+         + ["N.s"] * 8 + ["1"] + ["m", "m", "s", "1"])
 N_COLS = len(COLUMNS)
 # the columns by name; each per-shoe quantity is the first of four (UL, UR, LL, LR)
 C_TIME, C_ROPE_MID, C_CAR_Y, C_THETA, C_CAR_A, C_L, C_V, C_A, C_Y_ROOF, C_T_TOP, C_F_ROPE, C_SPLITS = indices(
     COLUMNS, "time", "rope.y_mid", "car.y", "car.theta", "car.a_y", "drive.l", "drive.v", "drive.a",
     "building.y_roof", "rope.T_top", "rope.F_car", "solver.splits")
+C_Y_MAX, C_X_AT_MAX, C_EXCEED_TIME, C_EXCEEDANCES = indices(
+    COLUMNS, "rope.y_max", "rope.x_at_max", "rope.exceed_time", "rope.exceedances")
 C_F, C_P, C_GAP, C_JF, C_JP = indices(COLUMNS, "shoe.F_UL", "plate.P_UL", "plate.gap_UL", "shoe.J_UL", "plate.J_UL")
 I_Y_ROOF, I_L, I_V, I_A = indices(system.INPUTS, "building.y_roof", "drive.l", "drive.v", "drive.a")
 
@@ -64,10 +70,15 @@ CARRY_FIELDS = (
     ("dt", 1),         # step of the current block [s]
     ("n_steps", 1),    # full steps taken since the start (all blocks)
     ("unconverged", 1),  # accepted (sub)steps in which a rail's coupled shoe solve stopped unconverged
+    ("clearance", 1),  # Parameters.clearance [m]: the rope's free distance to the hoistway
+    ("exceed_time", 1),  # cumulative time of the recorded intervals that end with rope.y_max > clearance [s]
+    ("exceedances", 1),  # episodes of consecutive recorded samples with rope.y_max > clearance
+    ("exceeding", 1),  # 1 while the last recorded sample exceeded the clearance
+    ("t_record", 1),   # time of the last recorded sample [s]
 )
 """The carry vector: values that live across steps besides X, V, A, A_prev (name, size), in this order."""
 (K_T, K_DTPREV, K_SPLITS, K_STEPS, K_FPREV, K_PPREV, K_JF, K_JP, K_DMOLD, K_T0, K_DT, K_NSTEPS, K_UNCONVERGED,
- CARRY_SIZE) = offsets(CARRY_FIELDS)
+ K_CLEARANCE, K_EXCEED_TIME, K_EXCEEDANCES, K_EXCEEDING, K_T_RECORD, CARRY_SIZE) = offsets(CARRY_FIELDS)
 
 MIN_STABLE_DT = 1e-6
 """A stability bound below this [s] means parameters far outside any elevator: refused, not ground through."""
@@ -103,6 +114,21 @@ def _input_at(inputs, k, frac, out):
 
 
 @njit(cache=True)
+def rope_peak(X, n_seg, l, y_roof, H):
+    """The rope's largest lateral excursion from the hoistway: (max |u_i - psi(H - x_i) Y| [m], x_i [m]) over the
+    interior nodes i = 1 ... N-1 at x_i = i l / N from the sheave, with u_i = X[i - 1] the node's displacement
+    (the frame of rope.y_mid), Y the roof sway [m] and psi the building's cubic mode shape (building.mode_shape):
+    the hoistway wall at height z moves psi(z) Y. The first node of the largest value is returned."""
+    best, at = -1.0, 0.0
+    for i in range(1, n_seg):
+        x = i * l / n_seg
+        y = abs(X[i - 1] - mode_shape_at(H - x, H) * y_roof)
+        if y > best:
+            best, at = y, x
+    return best, at
+
+
+@njit(cache=True)
 def _record(row, t, X, A, inp, shoes, F_rope, carry, model):
     N = model.n_seg
     row[C_TIME] = t
@@ -126,6 +152,19 @@ def _record(row, t, X, A, inp, shoes, F_rope, carry, model):
     row[C_T_TOP] = (model.m_car + model.rho * inp[I_L]) * (model.g - inp[I_A])
     row[C_F_ROPE] = F_rope
     row[C_SPLITS] = carry[K_SPLITS]
+    y_max, x_at = rope_peak(X, N, inp[I_L], inp[I_Y_ROOF], model.H)
+    if y_max > carry[K_CLEARANCE]:
+        carry[K_EXCEED_TIME] += t - carry[K_T_RECORD]
+        if carry[K_EXCEEDING] == 0.0:
+            carry[K_EXCEEDANCES] += 1.0
+        carry[K_EXCEEDING] = 1.0
+    else:
+        carry[K_EXCEEDING] = 0.0
+    carry[K_T_RECORD] = t
+    row[C_Y_MAX] = y_max
+    row[C_X_AT_MAX] = x_at
+    row[C_EXCEED_TIME] = carry[K_EXCEED_TIME]
+    row[C_EXCEEDANCES] = carry[K_EXCEEDANCES]
 
 
 @njit(cache=True)
@@ -363,6 +402,8 @@ class Solver:
         self.carry = np.zeros(CARRY_SIZE)
         self.carry[K_T] = t0
         self.carry[K_T0] = t0
+        self.carry[K_CLEARANCE] = params.clearance
+        self.carry[K_T_RECORD] = t0
         self.carry[K_DTPREV] = first_dt
         self.carry[K_DT] = first_dt
         if self.adaptive:

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from .. import rail, system
-from ..building import CUBIC_PARTICIPATION, oscillator_propagator
+from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, oscillator_propagator
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
@@ -26,6 +26,7 @@ from ..profile import PROFILE_TABLE_SIZE, Profile
 from ..slots import indices
 from ..solver import (
     COLUMNS,
+    K_CLEARANCE,
     K_DMOLD,
     K_DT,
     K_FPREV,
@@ -215,6 +216,7 @@ class ElevatorComponent:
         new = ElevatorComponent(params, self.reached, t0=self.time)
         s = new.solver
         s.carry[:] = old.carry
+        s.carry[K_CLEARANCE] = params.clearance  # (the exceedances so far carry over)
         new.u[:], new.row[:] = self.u, self.row
         new.work[kernels.W_MIN_DT] = self.work[kernels.W_MIN_DT]
         same_rail = all(getattr(params, n) == getattr(p0, n) for n in RAIL_PARAMETERS)
@@ -326,7 +328,7 @@ class BuildingComponent:
     """
 
     def __init__(self, excitation: str = "sine", T1: float = 4.0, A_roof: float = 0.1, t_start: float = 0.0,
-                 zeta: float = 0.02, participation: float = CUBIC_PARTICIPATION, modal_mass: float = 2.0e7,
+                 zeta: float = 0.02, participation: float = CUBIC_PARTICIPATION, modal_mass: float = DEFAULT_MODAL_MASS,
                  t0: float = 0.0) -> None:
         checks = {"T1": (T1, 0.2, 30.0), "A_roof": (A_roof, 0.0, 5.0), "t_start": (t_start, 0.0, 1e9),
                   "zeta": (zeta, 0.0, 0.99), "participation": (participation, 0.0, 10.0),

@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
+from ..building import modal_acceleration, modal_forcing, modal_propagate
 from ..inputs import INPUT_OK, INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..slots import indices, offsets
@@ -217,7 +218,7 @@ def building_outputs(cfg, state, out):
         out[BO_Y], out[BO_V], out[BO_A] = y, cfg[BC_A_ROOF] * w * math.cos(w * tau), -w * w * y
         return
     out[BO_Y], out[BO_V] = state[BS_Q], state[BS_Q_DOT]
-    out[BO_A] = -w * w * state[BS_Q] - 2 * cfg[BC_ZETA] * w * state[BS_Q_DOT] + state[BS_FORCING]
+    out[BO_A] = modal_acceleration(w, cfg[BC_ZETA], state[BS_Q], state[BS_Q_DOT], state[BS_FORCING])
 
 
 @njit(cache=True)
@@ -235,10 +236,9 @@ def building_step(tab, t, h):
         prop = f64_1d(tab, B_PROP)
         if prop[BP_H] != h:
             return NEED_SETUP
-        f = -cfg[BC_PARTICIPATION] * ga + wind / cfg[BC_MASS]
-        q, q_dot = state[BS_Q], state[BS_Q_DOT]
-        q0 = prop[BP_PHI] * q + prop[BP_PHI + 1] * q_dot + prop[BP_GAMMA] * f
-        q1 = prop[BP_PHI + 2] * q + prop[BP_PHI + 3] * q_dot + prop[BP_GAMMA + 1] * f
+        f = modal_forcing(ga, wind, cfg[BC_PARTICIPATION], cfg[BC_MASS])
+        # (building.py's exact step, as ModalSway takes it: prop holds Phi then Gamma)
+        q0, q1 = modal_propagate(prop[BP_PHI:BP_SIZE], state[BS_Q], state[BS_Q_DOT], f)
         if not (math.isfinite(q0) and math.isfinite(q1)):
             return DIVERGED
         state[BS_Q], state[BS_Q_DOT], state[BS_FORCING] = q0, q1, f

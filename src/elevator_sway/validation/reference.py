@@ -93,7 +93,10 @@ FMU_STEP = 0.01
 SCHEMA = "elevator-sway-reference/1"
 CSV_NAME = "reference.csv"
 JSON_NAME = "experiment.json"
-_EXCLUDED = ("time", "solver.splits")  # solver.splits counts breakpoint splits: a solver statistic, not an output
+_EXCLUDED = ("time", "solver.splits",  # solver.splits counts breakpoint splits: a solver statistic, not an output
+             # the rope along its length (issue 17): derived from the rope state and the clearance, after the
+             # reference set was recorded (tests/test_quake.py checks them against the state directly)
+             "rope.y_max", "rope.x_at_max", "rope.exceed_time", "rope.exceedances")
 
 _ATOL_T = 1e-3
 _FLOOR = {"m": 1e-6, "rad": 1e-7, "m/s": 1e-5, "m/s2": 1e-4, "N": 0.1, "N.s": 0.01}
