@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import csv
+import importlib
 import os
 import re
 import shutil
@@ -16,6 +17,8 @@ import pytest
 import elevator_sway as es
 from elevator_sway import solver
 from helpers import run_main
+
+simulate_module = importlib.import_module("elevator_sway.simulate")  # (es.simulate is the function)
 
 SHOES = ("UL", "UR", "LL", "LR")
 # the public contract (../shared/contract/check_contract.py): these columns, in this order, start the CSV
@@ -264,14 +267,14 @@ def short_result():
     return es.simulate("stationary-bottom", duration=0.2)
 
 
-def _broken_savetxt(fh, data, **kwargs):
+def _broken_write_rows(fh, data):
     fh.write("0.0,1.0,2.")  # a partial row, as a full disk leaves it
     raise OSError("No space left on device (simulated)")
 
 
 def test_save_csv_failure_leaves_no_file(tmp_path, monkeypatch, short_result):
     """A failure inside Result.save_csv leaves neither the final file nor a temp file."""
-    monkeypatch.setattr(np, "savetxt", _broken_savetxt)
+    monkeypatch.setattr(simulate_module, "write_rows", _broken_write_rows)
     with pytest.raises(OSError, match="simulated"):
         short_result.save_csv(tmp_path / "run.csv")
     assert os.listdir(tmp_path) == []
@@ -283,7 +286,7 @@ def test_save_csv_failure_keeps_the_previous_file(tmp_path, monkeypatch, short_r
     short_result.save_csv(target)
     before = target.read_bytes()
     assert before.startswith(b"time,")
-    monkeypatch.setattr(np, "savetxt", _broken_savetxt)
+    monkeypatch.setattr(simulate_module, "write_rows", _broken_write_rows)
     with pytest.raises(OSError):
         short_result.save_csv(target)
     assert target.read_bytes() == before
@@ -292,7 +295,7 @@ def test_save_csv_failure_keeps_the_previous_file(tmp_path, monkeypatch, short_r
 
 def test_cli_run_failing_in_save_writes_nothing(tmp_path, monkeypatch):
     """The CLI run whose CSV write fails exits 4 with a message and leaves no CSV and no temp file."""
-    monkeypatch.setattr(np, "savetxt", _broken_savetxt)
+    monkeypatch.setattr(simulate_module, "write_rows", _broken_write_rows)
     out = tmp_path / "o"
     rc, _, err = run_main(["run", "stationary-bottom", "--duration", "0.2", "--out", str(out), "--quiet"])
     assert rc == 4 and "file error" in err and "simulated" in err

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import measures
+from .csvtext import write_rows
 from .experiments import Scenario, experiment
 from .parameters import Parameters
 from .solver import COLUMNS, K_NSTEPS, UNITS, Solver
@@ -106,9 +107,10 @@ class Result:
         return measures.peaks(self)
 
     def save_csv(self, path: str | os.PathLike) -> Path:
-        """Write all columns to ``path`` (header row of names, SI units); atomic (temp file, then rename)."""
+        """Write all columns to ``path`` (header row of names, SI units, values as ``%.9g``); atomic (temp file, then
+        rename). Returns the path."""
         with atomic_csv(path, self.columns) as fh:
-            np.savetxt(fh, self.data, delimiter=",", fmt="%.9g")
+            write_rows(fh, self.data)
         return Path(path)
 
     def plot(self, path: str | os.PathLike | None = None, note: str | None = None):
@@ -215,10 +217,10 @@ def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "station
     written = 1
     try:
         with atomic_csv(path, COLUMNS) as fh:
-            np.savetxt(fh, solver.initial_record[None, :], delimiter=",", fmt="%.9g")
+            write_rows(fh, solver.initial_record[None, :])
             while solver.time < scenario.duration - 0.5 * params.output_interval:
                 rows = solver.run(min(scenario.duration, solver.time + piece), scenario.inputs)
-                np.savetxt(fh, rows, delimiter=",", fmt="%.9g")
+                write_rows(fh, rows)
                 np.maximum(high, rows.max(axis=0), out=high)
                 np.minimum(low, rows.min(axis=0), out=low)
                 index = written + np.arange(rows.shape[0])

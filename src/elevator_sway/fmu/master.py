@@ -30,6 +30,7 @@ import numpy as np
 from numba import njit, types
 from numba.core.types.function_type import WrapperAddressProtocol
 
+from ..csvtext import write_rows
 from ..experiments import experiment
 from ..parameters import Parameters
 from ..simulate import Result, atomic_csv
@@ -545,11 +546,11 @@ def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-botto
         bar = _bar(scenario, n_steps, progress)
         try:
             with atomic_csv(path, COLUMNS) as fh:
-                np.savetxt(fh, cs.initial_row[None, :], delimiter=",", fmt="%.9g")
+                write_rows(fh, cs.initial_row[None, :])
                 while cs.k < n_steps:
                     n = min(1000 * every, n_steps - cs.k)
                     rows = cs.advance(n, every)
-                    np.savetxt(fh, rows, delimiter=",", fmt="%.9g")
+                    write_rows(fh, rows)
                     if rows.size:
                         np.maximum(high, rows.max(axis=0), out=high)
                         np.minimum(low, rows.min(axis=0), out=low)
