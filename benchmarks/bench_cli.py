@@ -4,6 +4,10 @@
    loads the numba cache: wall and CPU (user + system of the child) seconds, min / median / max. The median is
    the figure to quote; CPU time is what the command itself costs, wall time what the user waits on a machine
    that other work shares.
+   Beside it, in turn with it, the floor that numba sets: a new Python process that imports numpy and numba and
+   calls one trivial cached kernel (numba's start-up: its import, its typing and lowering registries on the
+   first dispatch, and ``numba.np.arraymath``'s import of ``scipy.linalg``). No command that runs a numba
+   kernel in a new process can be faster than that.
 2. The same steps in one process, each timed by its CPU time: the imports (numpy, numba, the package), the
    simulation (numba's own start-up in a new process and the cached kernels' loading included), the CSV, the
    converging impact measures of the summary, and the PNG (matplotlib's import included).
@@ -34,19 +38,41 @@ def _command() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "elevator_sway.cli"]
 
 
-def whole_command(experiment: str, runs: int, out: Path) -> tuple[list[float], list[float]]:
-    """Wall and CPU seconds of ``runs`` warm runs of the command, each in a new process."""
+_FLOOR_KERNEL = """from numba import njit
+
+
+@njit(cache=True)
+def one(x):
+    return x + 1.0
+"""
+
+
+def _timed(cmd: list[str], **kw) -> tuple[float, float]:
+    """(wall, CPU) seconds of one run of ``cmd`` in a new process (CPU: user + system of the child)."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    start = time.perf_counter()
+    subprocess.run(cmd, check=True, capture_output=True, **kw)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return wall, after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+
+
+def whole_command(experiment: str, runs: int, out: Path) -> dict[str, tuple[list[float], list[float]]]:
+    """Wall and CPU seconds of ``runs`` warm runs of the command and of the numba floor, in turn, each in a new
+    process: {"command": (walls, cpus), "numba floor": (walls, cpus)}."""
     cmd = _command() + ["run", experiment, "--out", str(out), "--quiet"]
+    (out / "floor_kernel.py").write_text(_FLOOR_KERNEL)
+    floor = [sys.executable, "-c", "import numpy, floor_kernel; floor_kernel.one(1.0)"]
+    env = dict(os.environ, PYTHONPATH=str(out))
     subprocess.run(cmd, check=True, capture_output=True)  # untimed: loads (or compiles) the kernels
-    walls, cpus = [], []
+    subprocess.run(floor, check=True, capture_output=True, env=env, cwd=out)
+    times = {"command": ([], []), "numba floor": ([], [])}
     for _ in range(runs):
-        before = resource.getrusage(resource.RUSAGE_CHILDREN)
-        start = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
-        walls.append(time.perf_counter() - start)
-        after = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpus.append(after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime)
-    return walls, cpus
+        for name, kw in (("command", {}), ("numba floor", {"env": env, "cwd": out})):
+            wall, cpu = _timed(cmd if name == "command" else floor, **kw)
+            times[name][0].append(wall)
+            times[name][1].append(cpu)
+    return times
 
 
 _STAGES = r'''
@@ -87,12 +113,15 @@ def main() -> int:
           f"{load[1]:.2f} {load[2]:.2f} at the start")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        walls, cpus = whole_command(args.experiment, args.runs, out)
-        print(f"\nwhole command ({args.runs} runs)      min     median     max")
-        for name, xs in (("wall [s]", walls), ("CPU [s]", cpus)):
-            print(f"  {name:<26} {min(xs):8.3f} {statistics.median(xs):8.3f} {max(xs):8.3f}")
+        times = whole_command(args.experiment, args.runs, out)
+        print(f"\nwhole command ({args.runs} runs, in turn with the floor)      min     median     max")
+        for what, (walls, cpus) in times.items():
+            for name, xs in (("wall [s]", walls), ("CPU [s]", cpus)):
+                print(f"  {what + ' ' + name:<42} {min(xs):8.3f} {statistics.median(xs):8.3f} {max(xs):8.3f}")
+        walls, cpus = times["command"]
         print(f"  target: <= {TARGET:g} s wall; median wall {statistics.median(walls):.2f} s, CPU "
-              f"{statistics.median(cpus):.2f} s")
+              f"{statistics.median(cpus):.2f} s; the numba floor alone {statistics.median(times['numba floor'][0]):.2f}"
+              " s wall")
         rows = stages(args.experiment, args.runs, out)
         print(f"\nstages in one process, CPU seconds, median of {args.runs}")
         for k, name in enumerate(STAGE_NAMES):
