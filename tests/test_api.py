@@ -166,6 +166,53 @@ def test_simulate_duration_overrides_a_scenario():
     assert scenario.duration == 100.0  # the caller's scenario is left alone
 
 
+class _MySine:
+    """A user's own sway: nothing but what elevator_sway.experiments.Sway names."""
+
+    def __init__(self, amplitude: float, period: float) -> None:
+        self.amplitude, self.w = amplitude, 2 * math.pi / period
+
+    def evaluate(self, t):
+        t = np.asarray(t, dtype=float)
+        return self.amplitude * np.sin(self.w * t), self.amplitude * self.w * np.cos(self.w * t)
+
+
+class _MyParked:
+    """A user's own drive: nothing but what elevator_sway.experiments.Drive names."""
+
+    def __init__(self, l: float) -> None:
+        self.l_start = self.l_end = l
+
+    def evaluate(self, t):
+        t = np.asarray(t, dtype=float)
+        return np.full(t.shape, self.l_start), np.zeros(t.shape), np.zeros(t.shape), np.zeros(t.shape)
+
+
+def test_any_object_with_what_the_protocols_name_drives_a_scenario():
+    """Duck-typed sway and drive classes (the Sway and Drive protocols) give the built-in classes' run exactly."""
+    from elevator_sway.experiments import Drive, Sway
+
+    p = es.Parameters()
+    l = p.rope_length_at_landing(28)
+    assert isinstance(_MySine(p.A_roof, p.T1), Sway) and isinstance(_MyParked(l), Drive)
+    ref = es.simulate(es.Scenario(es.SineSway(p.A_roof, p.T1), es.ParkedDrive(l), 1.0), p, progress=False)
+    own = es.simulate(es.Scenario(_MySine(p.A_roof, p.T1), _MyParked(l), 1.0), p, progress=False)
+    np.testing.assert_allclose(own.data, ref.data, rtol=1e-12, atol=1e-15)
+    assert np.abs(ref["rope.y_mid"]).max() > 0  # the sway moved something
+
+
+def test_a_scenario_refuses_a_sway_or_drive_that_lacks_what_it_needs():
+    """A drive without l_start/l_end, or a function given as the sway, is refused naming the role and the need."""
+    class NoEnds:
+        def evaluate(self, t):
+            return _MyParked(100.0).evaluate(t)
+
+    with pytest.raises(TypeError, match=r"Scenario drive: NoEnds lacks .*l_start, l_end"):
+        es.Scenario(es.SineSway(0.1, 4.0), NoEnds(), 1.0)
+    with pytest.raises(TypeError, match=r"Scenario sway: function lacks .*evaluate\(t\)"):
+        es.Scenario(lambda t: (t, t), es.ParkedDrive(100.0), 1.0)
+
+
 # --- scenario settings ---------------------------------------------------------------------------------------
 
 

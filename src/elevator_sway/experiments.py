@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -26,19 +26,102 @@ from .building import SineSway, TabulatedSway
 from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
-__all__ = ["Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment", "experiment_names",
-           "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
+__all__ = ["Sway", "Drive", "Actuator", "Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment",
+           "experiment_names", "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
            "tabulated_sway_from_csv"]
 
 
+@runtime_checkable
+class Sway(Protocol):
+    """What a :class:`Scenario` needs of its roof sway: the roof's motion at any times.
+
+    :class:`~elevator_sway.building.SineSway`, :class:`~elevator_sway.building.TabulatedSway` and
+    :class:`~elevator_sway.building.ModalSway` provide it; so can any object with this method.
+    """
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Roof motion at the given times.
+
+        Parameters
+        ----------
+        t : array of float
+            Times [s], increasing.
+
+        Returns
+        -------
+        y : array of float
+            Roof displacement [m], of the shape of ``t``.
+        v : array of float
+            Roof velocity [m/s], its time derivative.
+        """
+
+
+@runtime_checkable
+class Drive(Protocol):
+    """What a :class:`Scenario` needs of its drive: the rope length over time and where it starts and ends.
+
+    :class:`ParkedDrive`, :class:`~elevator_sway.profile.Profile` and :class:`TabulatedDrive` provide it. A
+    drive whose rope length leaves [l_start, l_end] between its ends (a recorded trip) should also have an
+    ``l_range`` property (shortest, longest rope length [m]): the solver chooses its stable step from it.
+    """
+
+    l_start: float
+    """Rope length at t = 0 [m]."""
+    l_end: float
+    """Rope length at the end of the drive [m]."""
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The drive at the given times.
+
+        Parameters
+        ----------
+        t : array of float
+            Times [s], increasing.
+
+        Returns
+        -------
+        l : array of float
+            Rope length [m] (it shortens as the car goes up).
+        v : array of float
+            dl/dt [m/s], positive when the car goes down.
+        a : array of float
+            d2l/dt2 [m/s2].
+        jerk : array of float
+            d3l/dt3 [m/s3] (not used by the solver).
+        """
+
+
+Actuator = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+"""An active guide: times [s] -> (force on the car [N], moment on the car [N.m]), arrays of the shape of t."""
+
+
 class ParkedDrive:
-    """A car standing still at rope length ``l`` [m]."""
+    """A car standing still.
+
+    Parameters
+    ----------
+    l : float
+        Rope length [m] at which the car stands.
+    """
 
     def __init__(self, l: float) -> None:
         self.l_start = self.l_end = float(l)
 
     def evaluate(self, t):
-        """(l [m], v, a, jerk = 0) at times ``t`` [s]."""
+        """The drive at the given times.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        l : array of float
+            Rope length [m], constant.
+        v, a, jerk : array of float
+            Zeros [m/s], [m/s2], [m/s3].
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         z = np.zeros_like(t)
         return np.full_like(t, self.l_start), z, z, z
@@ -54,6 +137,13 @@ class TabulatedDrive:
     stays inside the hoistway stays inside it between samples too (a C2 spline
     overshoots near the start and stop of a run). The acceleration is
     piecewise continuous; the jerk reported is its derivative.
+
+    Parameters
+    ----------
+    t : array of float
+        Strictly increasing sample times [s].
+    l : array of float
+        Rope length at those times [m].
     """
 
     def __init__(self, t, l) -> None:
@@ -75,7 +165,24 @@ class TabulatedDrive:
         self._l = l
 
     def evaluate(self, t):
-        """(l [m], v [m/s], a [m/s2], jerk [m/s3]) at times ``t`` [s]; held (at rest) outside the samples."""
+        """The drive at the given times; held (at rest) outside the samples.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        l : array of float
+            Rope length [m].
+        v : array of float
+            dl/dt [m/s].
+        a : array of float
+            d2l/dt2 [m/s2].
+        jerk : array of float
+            d3l/dt3 [m/s3].
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         tc = np.clip(t, self.t0, self.t1)
         inside = (t >= self.t0) & (t <= self.t1)
@@ -94,32 +201,57 @@ class Scenario:
 
     Parameters
     ----------
-    sway : object with ``evaluate(t) -> (Y [m], dY/dt [m/s])``
-        Roof motion, e.g. :class:`~elevator_sway.building.SineSway` or
-        :class:`~elevator_sway.building.TabulatedSway`.
-    drive : object with ``evaluate(t) -> (l [m], v [m/s], a [m/s2], jerk)`` and ``l_start``
-        e.g. :class:`ParkedDrive`, :class:`~elevator_sway.profile.Profile`, :class:`TabulatedDrive`.
+    sway : Sway
+        Roof motion: ``evaluate(t) -> (Y [m], dY/dt [m/s])``, e.g. :class:`~elevator_sway.building.SineSway` or
+        :class:`~elevator_sway.building.TabulatedSway` (see :class:`Sway`).
+    drive : Drive
+        Rope length over time: ``evaluate(t) -> (l [m], v [m/s], a [m/s2], jerk [m/s3])`` and ``l_start``,
+        ``l_end`` [m], e.g. :class:`ParkedDrive`, :class:`~elevator_sway.profile.Profile`,
+        :class:`TabulatedDrive` (see :class:`Drive`).
     duration : float
         Simulated time [s].
-    actuator : callable t -> (F [N], M [N.m]) arrays, optional
-        Active guide force and moment on the car (default none).
-    feedback : (gain, reference), optional
-        Linear state feedback of the active guides, added to the actuator:
-        [F; M] = -gain @ [X - reference; V] (see :func:`elevator_sway.system.with_feedback`).
+    actuator : Actuator, optional
+        Active guide force and moment on the car, t [s] -> (F [N], M [N.m]) arrays (default none).
     name : str
         Label used for output files.
+    description : str
+        One line on what the scenario is (printed by the CLI, in plot titles).
+    feedback : (gain, reference), optional
+        Linear state feedback of the active guides, added to the actuator:
+        [F; M] = -gain @ [X - reference; V] in SI units (see :func:`elevator_sway.system.with_feedback`).
+
+    A sway or drive that lacks what :class:`Sway` or :class:`Drive` names is refused with a TypeError.
     """
 
-    sway: Any
-    drive: Any
+    sway: Sway
+    drive: Drive
     duration: float
-    actuator: Callable | None = None
+    actuator: Actuator | None = None
     name: str = "custom"
     description: str = ""
-    feedback: Any = None
+    feedback: tuple[np.ndarray, np.ndarray] | None = None
+
+    def __post_init__(self) -> None:
+        for what, value, protocol in (("sway", self.sway, Sway), ("drive", self.drive, Drive)):
+            if not isinstance(value, protocol):
+                needs = ("evaluate(t) -> (y [m], v [m/s])" if protocol is Sway else
+                         "evaluate(t) -> (l [m], v [m/s], a [m/s2], jerk [m/s3]) and l_start, l_end [m]")
+                raise TypeError(f"Scenario {what}: {type(value).__name__} lacks what a {what} needs: {needs} "
+                                f"(see elevator_sway.experiments.{protocol.__name__})")
 
     def inputs(self, t: np.ndarray) -> np.ndarray:
-        """Input matrix (len(t), 7) in the order of :data:`elevator_sway.system.INPUTS`."""
+        """The model's inputs at the given times.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        array of float
+            (len(t), 7) in the order and SI units of :data:`elevator_sway.system.INPUTS`.
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.zeros((t.size, 7))
         out[:, 0], out[:, 1] = self.sway.evaluate(t)
@@ -242,12 +374,35 @@ for _case in TABLE2:
 
 
 def experiment_names() -> list[str]:
-    """Names of all named experiments."""
+    """The named experiments.
+
+    Returns
+    -------
+    list of str
+        Their names, as :func:`experiment` and ``elevator-sway run`` take them.
+    """
     return list(EXPERIMENTS)
 
 
 def experiment(name: str, params: Parameters | None = None, **settings: Any) -> Scenario:
-    """The :class:`Scenario` of the named experiment, with scenario ``settings`` overridden by name."""
+    """A named experiment of the paper as a :class:`Scenario`.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`experiment_names`; an unknown name raises KeyError.
+    params : Parameters, optional
+        Model parameters (default Table 1); the sway uses their A_roof and T1.
+    **settings
+        Scenario settings by name (``landing``, ``duration`` [s], ``v_max`` [m/s], ``a_max`` [m/s2],
+        ``t_total`` [s], ``l_total`` [m], ``direction``, ``t_rest`` [s]; see :func:`setting_table`); one
+        that the experiment does not use raises ParameterError.
+
+    Returns
+    -------
+    Scenario
+        The sway, drive and duration of the experiment.
+    """
     if name not in EXPERIMENTS:
         raise KeyError(f"unknown experiment {name!r}; known: {', '.join(EXPERIMENTS)}")
     params = params or Parameters()
