@@ -29,7 +29,20 @@ class SwayError(ValueError):
 
 
 def mode_shape(z, H: float):
-    """Cubic cantilever mode psi(z) = 1.5 (z/H)^2 - 0.5 (z/H)^3 (dimensionless; psi(H) = 1)."""
+    """The building's fundamental mode, a cubic cantilever shape.
+
+    Parameters
+    ----------
+    z : float or array of float
+        Height above the ground [m].
+    H : float
+        Building height [m].
+
+    Returns
+    -------
+    array of float
+        psi(z) = 1.5 (z/H)^2 - 0.5 (z/H)^3 [-] (psi(0) = 0, psi(H) = 1), of the shape of ``z``.
+    """
     s = np.asarray(z, dtype=float) / H
     return 1.5 * s**2 - 0.5 * s**3
 
@@ -58,9 +71,16 @@ def _checked_series(what: str, t, name: str, values) -> tuple[np.ndarray, np.nda
 
 
 class SineSway:
-    """The paper's roof sway Y(t) = A sin(2 pi t / T1) from t = t_start on (zero before).
+    """The paper's roof sway Y(t) = A sin(2 pi (t - t_start) / T1) from t = t_start on (zero before).
 
-    ``evaluate(t)`` returns (Y [m], dY/dt [m/s]).
+    Parameters
+    ----------
+    amplitude : float
+        Roof sway amplitude A [m], >= 0.
+    period : float
+        Sway period T1 [s], > 0.
+    t_start : float, optional
+        Time the sway starts [s] (default 0).
     """
 
     def __init__(self, amplitude: float, period: float, t_start: float = 0.0) -> None:
@@ -71,6 +91,20 @@ class SineSway:
         self.amplitude, self.period, self.t_start = float(amplitude), float(period), float(t_start)
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """Roof motion at the given times.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        y : array of float
+            Roof displacement Y(t) [m], of the shape of ``t``.
+        v : array of float
+            Roof velocity dY/dt [m/s].
+        """
         t = np.asarray(t, dtype=float)
         w = 2 * math.pi / self.period
         tau = t - self.t_start
@@ -108,6 +142,20 @@ class TabulatedSway:
         self.t, self.y, self.v = t, y, v
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """Roof motion at the given times, held at the ends of the record (velocity 0 outside).
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        y : array of float
+            Roof displacement Y(t) [m], of the shape of ``t``.
+        v : array of float
+            Roof velocity dY/dt [m/s].
+        """
         t = np.asarray(t, dtype=float)
         y = np.interp(t, self.t, self.y)
         if self.v is not None:

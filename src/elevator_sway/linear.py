@@ -269,22 +269,51 @@ def second_order_model(params: Parameters, l: float, v: float = 0.0, a: float = 
 
 
 def linear_model(params: Parameters, l: float, v: float = 0.0, a: float = 0.0, eps: float = 1e-7) -> LinearModel:
-    """Linearise at rope length ``l`` [m], frozen speed ``v`` [m/s] (> 0 down) and acceleration ``a`` [m/s2].
+    """The coupled system linearised at a frozen operating point.
 
-    Returns a :class:`LinearModel`; see the module docstring for the form.
+    Parameters
+    ----------
+    params : Parameters
+        The model's parameters.
+    l : float
+        Rope length [m].
+    v : float
+        Frozen speed dl/dt [m/s] (> 0 down).
+    a : float
+        Frozen acceleration [m/s2].
+    eps : float
+        Relative step of the finite-difference Jacobians [-].
+
+    Returns
+    -------
+    LinearModel
+        A, B, C, D with names, SI units and the operating point; see the module docstring for the form.
     """
     return second_order_model(params, l, v, a, eps).first_order()
 
 
 def linearize(params: Parameters, l: float, v: float = 0.0, a: float = 0.0):
-    """The coupled system frozen at rope length ``l`` [m] (speed ``v`` [m/s], acceleration ``a`` [m/s2]).
+    """The coupled system frozen at an operating point, as a python-control model (needs the [control] extra).
 
-    Returns a :class:`control.StateSpace` named ``elevator`` with inputs ``building_y_roof`` [m],
-    ``actuator_F`` [N], ``actuator_M`` [N.m] and outputs ``rope_y_mid`` [m],
-    ``car_y`` [m], ``car_theta`` [rad], ``car_a_y`` [m/s2], ``shoe_F_UL`` ...
-    ``shoe_F_LR`` [N] (deviations from the preload equilibrium), ``rope_F_car`` [N]: the CSV/FMU
-    names with '.' -> '_' (:func:`control_name`). States are named (``rope_q1`` ..., ``car_y``,
-    ``car_theta``, ``rail_L_eta0`` ..., and ``*_dot``).
+    Parameters
+    ----------
+    params : Parameters
+        The model's parameters.
+    l : float
+        Rope length [m].
+    v : float
+        Frozen speed dl/dt [m/s] (> 0 down).
+    a : float
+        Frozen acceleration [m/s2].
+
+    Returns
+    -------
+    control.StateSpace
+        Named ``elevator``, with inputs ``building_y_roof`` [m], ``actuator_F`` [N], ``actuator_M`` [N.m] and
+        outputs ``rope_y_mid`` [m], ``car_y`` [m], ``car_theta`` [rad], ``car_a_y`` [m/s2], ``shoe_F_UL`` ...
+        ``shoe_F_LR`` [N] (deviations from the preload equilibrium), ``rope_F_car`` [N]: the CSV/FMU
+        names with '.' -> '_' (:func:`control_name`). States are named (``rope_q1`` ..., ``car_y``,
+        ``car_theta``, ``rail_L_eta0`` ..., and ``*_dot``).
     """
     return linear_model(params, l, v, a).to_statespace(name="elevator")
 
@@ -360,7 +389,16 @@ def single_blas_thread():
 def modal_analysis(lin: LinearModel) -> list[Mode]:
     """Natural frequencies, damping ratios and kinetic-energy shares of the modes, sorted by frequency.
 
-    One entry per complex-conjugate pair (overdamped real modes are left out).
+    Parameters
+    ----------
+    lin : LinearModel
+        A model from :func:`linear_model`.
+
+    Returns
+    -------
+    list of Mode
+        One entry per complex-conjugate pair (overdamped real modes are left out): ``frequency`` [Hz],
+        ``damping`` [-] and the shares [-] of rope, car y, car theta and rails in the mode's kinetic energy.
     """
     with single_blas_thread():
         lam, vecs = np.linalg.eig(lin.A)

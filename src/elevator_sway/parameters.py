@@ -160,15 +160,48 @@ class Parameters:
         return 2.0 * math.pi / self.T1
 
     def landing_height(self, landing: int) -> float:
-        """Floor level of landing ``landing`` (1-based), (k - 1) storey_height [m]."""
+        """Floor level of a landing.
+
+        Parameters
+        ----------
+        landing : int
+            Landing number, 1 = bottom.
+
+        Returns
+        -------
+        float
+            (landing - 1) storey_height [m].
+        """
         return (landing - 1) * self.storey_height
 
     def car_centre_height(self, landing: int) -> float:
-        """Height of the car centre with the car at ``landing``: floor + h_B [m]."""
+        """Height of the car centre with the car at a landing.
+
+        Parameters
+        ----------
+        landing : int
+            Landing number, 1 = bottom.
+
+        Returns
+        -------
+        float
+            The landing's floor level + h_B [m].
+        """
         return self.landing_height(landing) + self.h_B
 
     def rope_length_at_landing(self, landing: int) -> float:
-        """Rope length with the car at ``landing``: H - z_c - h_T [m] (MODEL.md §1)."""
+        """Rope length with the car at a landing (MODEL.md §1).
+
+        Parameters
+        ----------
+        landing : int
+            Landing number, 1 = bottom.
+
+        Returns
+        -------
+        float
+            H - z_c - h_T [m], z_c the car centre's height.
+        """
         return self.H - self.car_centre_height(landing) - self.h_T
 
     @property
@@ -182,7 +215,19 @@ class Parameters:
         return self.rope_length_at_landing(1)
 
     def replace(self, **changes: Any) -> Parameters:
-        """Return a copy with ``changes`` applied (validated again)."""
+        """A copy with some fields changed, validated again.
+
+        Parameters
+        ----------
+        **changes
+            New values by field name, in the fields' SI units (``T1=5.0``); an unknown name raises
+            :class:`ParameterError`.
+
+        Returns
+        -------
+        Parameters
+            The new parameter set.
+        """
         unknown = [k for k in changes if k not in self.names()]
         if unknown:
             raise ParameterError(f"unknown parameter(s) {unknown}; known: {', '.join(self.names())}")
@@ -190,12 +235,31 @@ class Parameters:
 
     @classmethod
     def names(cls) -> list[str]:
-        """Names of all fields, in declaration order."""
+        """Names of all fields.
+
+        Returns
+        -------
+        list of str
+            The field names, in declaration order.
+        """
         return [f.name for f in dataclasses.fields(cls)]
 
     @classmethod
     def parse_value(cls, name: str, text: str) -> Any:
-        """Convert the string ``text`` to the type of field ``name`` (for ``--set NAME=VALUE``)."""
+        """Convert a string to the type of a field (for ``--set NAME=VALUE``).
+
+        Parameters
+        ----------
+        name : str
+            Field name; an unknown one raises :class:`ParameterError`.
+        text : str
+            The value as typed, in the field's SI unit (``true``/``false`` for a switch).
+
+        Returns
+        -------
+        float, int or bool
+            The value [unit of the field], not yet range-checked (construction checks it).
+        """
         fields = {f.name: f for f in dataclasses.fields(cls)}
         if name not in fields:
             raise ParameterError(f"unknown parameter {name!r}; known: {', '.join(fields)}")
@@ -218,7 +282,13 @@ class Parameters:
         return number
 
     def as_dict(self) -> dict[str, Any]:
-        """All fields as a plain dict (name -> value)."""
+        """All fields as a plain dict.
+
+        Returns
+        -------
+        dict
+            Field name -> value [SI unit of the field].
+        """
         return dataclasses.asdict(self)
 
 
@@ -241,10 +311,31 @@ def _range_text(f: dataclasses.Field) -> str:
 
 
 def parameter_table() -> list[dict[str, Any]]:
-    """Rows (name, default, unit, min, max, range, description) for every parameter; ``range`` is the allowed
-    set as text: "[lo, hi]", with "(" or ")" for an open end, or the choices ("-1 or +1")."""
+    """One row per parameter, in declaration order.
+
+    Returns
+    -------
+    list of dict
+        Keys name, default [unit], unit (SI; "1" for a pure number), min, max, range (the allowed set as text:
+        "[lo, hi]", with "(" or ")" for an open end, or the choices "-1 or +1") and description.
+    """
     rows = []
     for f in dataclasses.fields(Parameters):
         rows.append({"name": f.name, "default": f.default, "unit": f.metadata["unit"], "min": f.metadata["min"],
                      "max": f.metadata["max"], "range": _range_text(f), "description": f.metadata["description"]})
     return rows
+
+
+def _numpydoc_fields() -> str:
+    """The numpydoc 'Parameters' section of :class:`Parameters`, from the fields' metadata (one place)."""
+    lines = ["", "", "    Parameters", "    ----------"]
+    for f in dataclasses.fields(Parameters):
+        unit = "-" if f.metadata["unit"] == "1" else f.metadata["unit"]
+        default = f"{f.default:g}" if isinstance(f.default, float) else repr(f.default)
+        lines.append(f"    {f.name} : {f.type}, default {default}")
+        lines.append(f"        {f.metadata['description']} [{unit}]; allowed {_range_text(f)}.")
+    return "\n".join(lines) + "\n"
+
+
+if Parameters.__doc__:  # (None under python -OO)
+    Parameters.__doc__ = Parameters.__doc__.rstrip() + _numpydoc_fields()

@@ -111,10 +111,28 @@ class StageTimes:
 
 
 def stage_times(l_total: float, t_total: float, v_max: float, a_max: float) -> StageTimes:
-    """Solve v_max = a_max (t_j + t_a), l_total = v_max (2 t_j + t_a + t_v), t_total = 4 t_j + 2 t_a + t_v.
+    """The stage durations of a seven-stage run (MODEL.md §8).
 
-    Returns the :class:`StageTimes` [s]; raises :class:`ProfileError` naming the
-    quantity when a stage time comes out negative or an input is out of range.
+    Solves v_max = a_max (t_j + t_a), l_total = v_max (2 t_j + t_a + t_v), t_total = 4 t_j + 2 t_a + t_v.
+
+    Parameters
+    ----------
+    l_total : float
+        Travel distance [m], > 0.
+    t_total : float
+        Run time [s], > 0.
+    v_max : float
+        Top speed [m/s], > 0.
+    a_max : float
+        Top acceleration [m/s2], in (0, 1.5].
+
+    Returns
+    -------
+    StageTimes
+        t_j (each jerk stage), t_a (each constant-acceleration stage) and t_v (the cruise) [s].
+
+    Raises :class:`ProfileError` naming the quantity when a stage time comes out negative or an input is out
+    of range.
     """
     for name, value in (("l_total", l_total), ("t_total", t_total), ("v_max", v_max), ("a_max", a_max)):
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not (math.isfinite(value) and value > 0):
@@ -199,7 +217,24 @@ class Profile:
         return np.concatenate([head, self._starts, self._durations, self._stage_start[:, 0], self._stage_start[:, 1]])
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Return (l [m], v [m/s], a [m/s2], jerk [m/s3]) at times ``t`` [s]."""
+        """The run at the given times; the car stands still before ``t_start`` and after the run.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        l : array of float
+            Rope length [m].
+        v : array of float
+            dl/dt [m/s], > 0 going down.
+        a : array of float
+            d2l/dt2 [m/s2].
+        jerk : array of float
+            d3l/dt3 [m/s3].
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.empty((4,) + t.shape)
         _evaluate_many(self.table, t.ravel(), out.reshape(4, -1))

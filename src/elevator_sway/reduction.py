@@ -186,7 +186,7 @@ def modal_truncation(lin: LinearModel, n_states: int | None = None, band=DEFAULT
         mode fits.
     tol : float, optional
         Instead of ``n_states``: the smallest model (in the dominance order) whose error
-        (:func:`response_error`, largest channel) is at most ``tol`` (e.g. 0.02 for 2 %).
+        (:func:`response_error`, largest channel) is at most ``tol`` [-] (a relative error, e.g. 0.02 for 2 %).
     band : (float, float)
         Design band [Hz] over which the dominance and the error are measured.
     inputs, outputs : sequence of str
@@ -304,7 +304,24 @@ def balanced_truncation(lin: LinearModel, n_states: int, band=DEFAULT_BAND, inpu
 
 
 def reduce(lin: LinearModel, n_states: int | None = None, method: str = "modal", **kwargs) -> LinearModel:
-    """:func:`modal_truncation` (``method='modal'``) or :func:`balanced_truncation` (``'balanced'``)."""
+    """A reduced model by :func:`modal_truncation` or :func:`balanced_truncation`.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        The full model (:func:`elevator_sway.linear.linear_model`).
+    n_states : int, optional
+        States to keep (modal truncation may take ``tol=`` instead).
+    method : {"modal", "balanced"}
+        Which truncation.
+    **kwargs
+        Passed on: ``band`` [Hz], ``inputs``, ``outputs``, and ``tol`` [-] for the modal one.
+
+    Returns
+    -------
+    LinearModel
+        The reduced model, with ``info['reduction']`` (see the two methods).
+    """
     if method == "modal":
         return modal_truncation(lin, n_states, **kwargs)
     if method == "balanced":

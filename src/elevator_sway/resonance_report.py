@@ -27,7 +27,27 @@ def write_resonance_map(params: Parameters, out: Path, n_positions: int = 200, f
 
     Files: ``frequencies.csv/.png`` (lowest modes against car position, building band, crossings),
     ``crossings.csv``, ``response_rope_y_mid.csv``, ``response_car_a_y.csv`` and ``response.png``
-    (|output / y_roof| over position x frequency), ``safe_parking.csv``. Returns the timings [s].
+    (|output / y_roof| over position x frequency), ``safe_parking.csv``.
+
+    Parameters
+    ----------
+    params : Parameters
+        The model's parameters (T1 sets the building band).
+    out : Path
+        Folder for the files (created if missing).
+    n_positions : int
+        Car positions along the hoistway.
+    f_max : float
+        Highest frequency of the response map [Hz].
+    n_freq : int
+        Frequencies of the response map.
+    n_modes : int
+        Lowest modes followed along the hoistway.
+
+    Returns
+    -------
+    dict
+        Wall-clock timings [s]: ``modes`` (the frequency map) and ``responses`` (the response maps).
     """
     import matplotlib
 

@@ -53,11 +53,34 @@ def atomic_csv(path: str | os.PathLike, columns: list[str]):
 class Result:
     """Time series of one run: ``result[name]`` is the column ``name`` (see :data:`elevator_sway.solver.COLUMNS`).
 
-    Attributes: ``data`` (n_samples, n_columns) array in SI units, ``columns``,
-    ``units``, ``params``, ``scenario``, ``wall_time`` [s], ``dt`` (the
-    smallest step used [s]), ``steps`` (full steps taken; breakpoint splits add
-    the last value of ``solver.splits``), ``dt_max`` (the stability bound of the
-    whole run [s]) and ``dt_limiter`` (what sets it).
+    :func:`simulate` builds it; the constructor's arguments are its attributes.
+
+    Parameters
+    ----------
+    data : array of float
+        (n_samples, n_columns) records in SI units, one row per output interval, the first at t = 0.
+    params : Parameters
+        The parameters of the run.
+    scenario : Scenario
+        What drove it.
+    wall_time : float
+        Wall-clock time the run took [s].
+    dt_max : float
+        Stability bound of the whole run [s].
+    dt_limiter : str
+        What sets ``dt_max`` (e.g. "retainer-plate contact").
+    dt : float
+        Smallest Zhai step used [s].
+    steps : int
+        Full steps taken (breakpoint splits add the last value of ``solver.splits``).
+    peaks_all : dict, optional
+        Streamed runs: column name -> (min, max) over every row written [SI unit of the column].
+    rows_written : int
+        Streamed runs: rows in the CSV.
+    columns : list of str
+        Column names (default :data:`~elevator_sway.solver.COLUMNS`).
+    units : list of str
+        Their SI units.
     """
 
     data: np.ndarray
@@ -95,7 +118,13 @@ class Result:
         return (self.time[-1] - self.time[0]) / self.wall_time if self.wall_time > 0 else float("inf")
 
     def to_dataframe(self):
-        """The columns as a pandas DataFrame indexed by nothing (``time`` is a column); needs pandas."""
+        """The records as a table; needs pandas.
+
+        Returns
+        -------
+        pandas.DataFrame
+            One column per name of ``columns`` (SI units), ``time`` [s] among them, a plain integer index.
+        """
         try:
             import pandas as pd
         except ImportError as e:  # pragma: no cover - depends on the environment
@@ -103,19 +132,47 @@ class Result:
         return pd.DataFrame(self.data, columns=self.columns)
 
     def peaks(self) -> dict[str, float]:
-        """Peak values of the main outputs (see :func:`elevator_sway.measures.peaks`)."""
+        """Peak values of the main outputs.
+
+        Returns
+        -------
+        dict
+            Output name -> its peak [SI unit of the output] (see :func:`elevator_sway.measures.peaks`).
+        """
         return measures.peaks(self)
 
     def save_csv(self, path: str | os.PathLike) -> Path:
-        """Write all columns to ``path`` (header row of names, SI units, values as ``%.9g``); atomic (temp file, then
-        rename). Returns the path."""
+        """Write all columns to a CSV file, atomically (a temporary file, then a rename).
+
+        Parameters
+        ----------
+        path : str or path-like
+            The CSV to write: a header row of the column names, then the records in SI units as ``%.9g``.
+
+        Returns
+        -------
+        Path
+            ``path``.
+        """
         with atomic_csv(path, self.columns) as fh:
             write_rows(fh, self.data)
         return Path(path)
 
     def plot(self, path: str | os.PathLike | None = None, note: str | None = None):
-        """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16); ``note`` is
-        added to the title. Returns the matplotlib Figure."""
+        """Rope midpoint, upper-left shoe force and plate gap against time (paper Figs 9-12, 14-16).
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            A PNG to write (drawn without pyplot); without it the figure is drawn through pyplot (notebooks).
+        note : str, optional
+            A second line for the title.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            The figure.
+        """
         from .plot import plot_result
 
         return plot_result(self, path, note)
@@ -149,7 +206,7 @@ def _progress_bar(scenario, progress):
 
 def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters | None = None, *,
              duration: float | None = None, progress: bool | None = None, **settings: Any) -> Result:
-    """Run the coupled model; returns a :class:`Result` (SI units).
+    """Run the coupled model.
 
     Parameters
     ----------
@@ -164,7 +221,13 @@ def simulate(scenario: str | Scenario = "stationary-bottom", params: Parameters 
     progress : bool, optional
         Show a progress bar once a run has taken 2 s of wall time (default: only on a terminal).
     **settings
-        Scenario settings of a named experiment (``landing``, ``v_max``, ``direction``, ...).
+        Scenario settings of a named experiment (``landing``, ``v_max`` [m/s], ``direction``, ...; see
+        :func:`elevator_sway.experiments.setting_table`).
+
+    Returns
+    -------
+    Result
+        The records of every output interval (SI units), with the run's step and timing.
     """
     scenario, params = _prepare(scenario, params, duration, settings)
     t0 = 0.0
@@ -194,13 +257,28 @@ def simulate_to_csv(path: str | os.PathLike, scenario: str | Scenario = "station
                     params: Parameters | None = None, *, duration: float | None = None,
                     progress: bool | None = None, piece: float = 10.0, keep_rows: int = 20000,
                     **settings: Any) -> Result:
-    """Run and stream the records to the CSV ``path`` piece by piece: memory stays flat for any duration.
+    """Run and stream the records to a CSV piece by piece: memory stays flat for any duration.
 
     The file is written to a temporary name and renamed when complete, so an
     interrupted run never leaves a truncated CSV under the final name; its
-    content is byte for byte what :meth:`Result.save_csv` writes. Returns a
-    :class:`Result` holding every k-th row only (at most about ``keep_rows``,
-    for plots), with ``peaks_all`` set to the peaks over every row.
+    content is byte for byte what :meth:`Result.save_csv` writes.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV to write.
+    scenario, params, duration, progress, **settings
+        As for :func:`simulate`.
+    piece : float
+        Simulated time [s] computed and written at a time.
+    keep_rows : int
+        About how many rows the returned result keeps (for plots).
+
+    Returns
+    -------
+    Result
+        Every k-th row only (at most about ``keep_rows``), with ``peaks_all`` set to each column's (min, max)
+        over every row [SI units] and ``rows_written``.
     """
     scenario, params = _prepare(scenario, params, duration, settings)
     path = Path(path)

@@ -202,9 +202,30 @@ def _atomic_write(path: Path, text: str) -> None:
 
 def run_sweep(cases: list[dict], out: str | os.PathLike, scheduler: str | None = None, workers: int | None = None,
               progress: bool = True, series: bool = False, use_cache: bool = True) -> list[dict]:
-    """Run ``cases`` on Dask (local cluster unless ``scheduler`` is given); returns the rows in case order.
+    """Run cases on Dask (a local cluster unless ``scheduler`` is given); needs the [sweep] extra.
 
-    The table is written to ``out/sweep.parquet`` (pyarrow) or ``out/sweep.csv``.
+    Parameters
+    ----------
+    cases : list of dict
+        One dict per case: ``experiment`` and any parameters or scenario settings by name, SI units.
+    out : str or path-like
+        Folder for the case cache (``cache/``), the time series (``series/``) and the table.
+    scheduler : str, optional
+        Address of a running Dask scheduler.
+    workers : int, optional
+        Worker processes of the local cluster (default: one per core).
+    progress : bool
+        Print progress.
+    series : bool
+        Also keep each case's time series in ``out/series``.
+    use_cache : bool
+        Reuse the rows of cases already computed by this code version.
+
+    Returns
+    -------
+    list of dict
+        One row per case, in case order: its settings, its measures [SI units, see :func:`column_unit`],
+        ``wall_time`` [s] and ``error`` (empty when it ran).
     """
     from dask.distributed import Client, LocalCluster, as_completed
 
@@ -277,10 +298,22 @@ def column_unit(name: str) -> str:
 
 
 def write_table(rows: list[dict], out: Path) -> Path:
-    """The tidy table: one row per case; Parquet if pyarrow is installed, else CSV. Returns the file written.
+    """The tidy table: one row per case; Parquet if pyarrow is installed, else CSV.
 
     Units: in Parquet, each field's metadata holds ``unit`` and the schema metadata ``units`` (JSON, column ->
     unit); beside a CSV, ``sweep.units.json`` holds the same mapping (:func:`column_unit`).
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run_sweep`.
+    out : Path
+        Folder of the table.
+
+    Returns
+    -------
+    Path
+        ``out/sweep.parquet`` or ``out/sweep.csv``.
     """
     columns: list[str] = []
     for row in rows:
@@ -318,7 +351,20 @@ def write_table(rows: list[dict], out: Path) -> Path:
 
 
 def table2_figures(rows: list[dict], out: Path) -> list[Path]:
-    """The paper's Figures 17, 18 and 19 and a ride-quality chart from the Table 2 rows."""
+    """The paper's Figures 17, 18 and 19 and a ride-quality chart from the Table 2 rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`run_sweep` over the Table 2 experiments.
+    out : Path
+        Folder for the PNGs.
+
+    Returns
+    -------
+    list of Path
+        The PNGs written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -479,7 +479,7 @@ def _bar(name: str, total: int, progress: bool | None):
 def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = None, *, duration: float | None = None,
                step: float = 0.01, output_interval: float | None = None, fmu_dir: str | Path | None = None,
                progress: bool | None = None, **settings: Any) -> Result:
-    """Co-simulate a named experiment with the three FMUs; returns a :class:`~elevator_sway.simulate.Result`.
+    """Co-simulate a named experiment with the three FMUs.
 
     Parameters
     ----------
@@ -495,12 +495,18 @@ def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = 
         Spacing of the recorded rows [s], a multiple of ``step`` (default: ``step``).
     fmu_dir : path, optional
         Folder of the three .fmu files (default: ``build/fmu``).
+    progress : bool, optional
+        Show a progress bar (default: only on a terminal).
     **settings
-        Scenario settings of the experiment (``landing``, ``v_max``, ``direction``, ...).
+        Scenario settings of the experiment (``landing``, ``v_max`` [m/s], ``direction``, ...).
 
-    The Result has the columns of :data:`elevator_sway.solver.COLUMNS` (SI units), ``wall_time`` [s] and
-    ``dt`` (the smallest Zhai step the elevator FMU took [s]). Raises :class:`CosimError` with the FMU's
-    message when an FMU refuses a value or a step.
+    Returns
+    -------
+    Result
+        The columns of :data:`elevator_sway.solver.COLUMNS` (SI units), ``wall_time`` [s] and ``dt`` (the
+        smallest Zhai step the elevator FMU took [s]).
+
+    Raises :class:`CosimError` with the FMU's message when an FMU refuses a value or a step.
     """
     if duration is not None:
         settings["duration"] = duration
@@ -526,11 +532,25 @@ def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-botto
                       *, duration: float | None = None, step: float = 0.01, output_interval: float | None = None,
                       fmu_dir: str | Path | None = None, progress: bool | None = None, keep_rows: int = 20000,
                       **settings: Any) -> Result:
-    """:func:`cosimulate`, streaming the rows to the CSV ``path`` piece by piece (memory stays flat).
+    """:func:`cosimulate`, streaming the rows to a CSV piece by piece (memory stays flat).
 
     Written to a temporary name and renamed when complete (an interrupted run leaves no CSV that looks
-    complete), in the format of :meth:`Result.save_csv`. Returns a Result of every k-th row (about
-    ``keep_rows``, for plots) with ``peaks_all`` over all rows and ``rows_written``.
+    complete), in the format of :meth:`Result.save_csv`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV to write.
+    scenario, params, duration, step, output_interval, fmu_dir, progress, **settings
+        As for :func:`cosimulate` (``duration``, ``step``, ``output_interval`` in [s]).
+    keep_rows : int
+        About how many rows the returned result keeps (for plots).
+
+    Returns
+    -------
+    Result
+        Every k-th row (about ``keep_rows``) with ``peaks_all`` (column -> (min, max) over all rows, SI units)
+        and ``rows_written``.
     """
     if duration is not None:
         settings["duration"] = duration
