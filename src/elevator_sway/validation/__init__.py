@@ -4,6 +4,7 @@
 - :mod:`.funnel`       tolerance-funnel comparison (pyfunnel), pass/fail read from its errors.csv
 - :mod:`.validate`     ``elevator-sway validate``: re-run every experiment (library and FMUs) against ``reference/``
 - :mod:`.fe_opensees`  the same planar system as an OpenSees finite-element model
+- :mod:`.fe_moving`    a direct FE rail under the moving shoes of a recorded run (imports nothing from the library)
 - :mod:`.stiff`        the same equations on scipy's stiff, tight-tolerance solvers (Radau, LSODA)
 - :mod:`.report`       ``elevator-sway report``: one HTML page with the paper's figures, findings and cross-checks
 """
