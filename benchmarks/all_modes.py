@@ -1,7 +1,7 @@
 """The all-modes rail reference for moving cars: every FE mode of the rail kept against the defaults, window by window.
 
     nice -n 10 python benchmarks/all_modes.py [--cases up-5 down-5] [--save runs.npz] [--load runs.npz]
-                                              [--truncation]
+                                              [--truncation] [--variants]
 
 For each case it runs the defaults (n_rail_modes = 138 plus the residual
 flexibility of the rest) and the reference with every mode of the discrete
@@ -14,7 +14,8 @@ the steady force amplitude (sqrt 2 x RMS of the interval-mean force) and the
 midpoint, with the change of the defaults against the reference; then both
 wall times. ``--save`` keeps the runs' columns, ``--load`` reprints from them. ``--truncation`` adds
 up-5's cruise force RMS against the mode count with the residual flexibility off (what a plain modal
-truncation gives) and on.
+truncation gives) and on. ``--variants`` prints each case's window measures under dt/2, 2N, 2 x modes, all
+modes, all modes at dt/2 and all modes of an 8-elements-per-span mesh (the spread where the car rattles).
 """
 from __future__ import annotations
 
@@ -98,11 +99,39 @@ def truncation_table(case: str = "up-5", window: tuple[float, float] = (20.0, 30
               f"{time.perf_counter() - start:9.1f}")
 
 
+def variants_table(case: str) -> None:
+    """Mean over the four shoes of each window measure, for the defaults and for one change at a time, the
+    all-modes reference and its own refinements: what converges and what only spreads."""
+    defaults = es.Parameters()
+    fine = es.Parameters(rail_elements_per_span=8)
+    runs = {"defaults": defaults, "dt/2": es.Parameters(dt=defaults.output_interval / 26),
+            "2N": es.Parameters(n_rope_segments=2 * defaults.n_rope_segments),
+            "2 modes": es.Parameters(n_rail_modes=2 * defaults.n_rail_modes),
+            "all": es.Parameters(n_rail_modes=all_modes(defaults)),
+            "all, dt/2": es.Parameters(n_rail_modes=all_modes(defaults), dt=defaults.output_interval / 334),
+            "all, 8/span": es.Parameters(n_rail_modes=all_modes(fine), rail_elements_per_span=8)}
+    out, walls = {}, {}
+    for name, params in runs.items():
+        cols = run(case, params)
+        out[name], walls[name] = measures(cols), float(cols["wall"])
+    print(f"\n{case}: mean of the four shoes per window (rope: peak) under one change at a time")
+    print(f"  {'window':13s} {'measure':14s}" + "".join(f"{n:>12s}" for n in runs))
+    for w in fe_moving.WINDOWS:
+        for key in ("amplitude", "lowpass_peak", "plate_impulse", "rope_peak"):
+            values = [out[n]["UL"][w][key] if key == "rope_peak" else np.mean([out[n][s][w][key] for s in SHOES])
+                      for n in runs]
+            cells = "".join(f"{v:12.4g}" for v in values)
+            print(f"  {w if key == 'amplitude' else '':13s} {key:14s}{cells}")
+    print("  wall [s]" + " " * 20 + "".join(f"{walls[n]:12.1f}" for n in runs))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", nargs="+", default=["up-5", "down-5"])
     ap.add_argument("--save", default=None, help="write the runs' columns to this .npz")
     ap.add_argument("--load", default=None, help="reprint from a file written by --save (no runs)")
+    ap.add_argument("--variants", action="store_true",
+                    help="also print each case's window measures under dt/2, 2N, 2 x modes and the all-modes refinements")
     ap.add_argument("--truncation", action="store_true",
                     help="also print up-5's cruise force RMS against the mode count without the residual flexibility")
     args = ap.parse_args(argv)
@@ -119,6 +148,9 @@ def main(argv: list[str] | None = None) -> int:
                 runs[tag] = run(case, params)
             saved.update({f"{case}/{tag}/{k}": v for k, v in runs[tag].items()})
         table(case, runs["defaults"], runs["all"], f"all {reference.n_rail_modes} modes")
+    if args.variants:
+        for case in args.cases:
+            variants_table(case)
     if args.truncation:
         truncation_table()
     print(f"\n(machine: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f})")

@@ -96,3 +96,86 @@ def test_travel_windows_of_up_5():
     assert w["acceleration"][1] == pytest.approx(11.0, abs=0.03)
     with pytest.raises(ValueError, match="never moves"):
         fm.travel_windows(r["time"], np.zeros_like(r["time"]))
+
+
+SHOES = ("UL", "UR", "LL", "LR")
+
+
+@pytest.fixture(scope="module")
+def benchmarks_on_path():
+    import sys
+    from pathlib import Path
+
+    path = str(Path(__file__).resolve().parents[1] / "benchmarks")
+    sys.path.insert(0, path)
+    yield
+    sys.path.remove(path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["up-5", "down-5"])
+def test_library_shoe_forces_agree_with_the_direct_fe_rail(case, benchmarks_on_path):
+    """The library's shoe forces against the FE rail driven by the same recorded car motion, per window and shoe:
+    RMS within 5 %, 20 Hz low-passed peak within 10 %, plate impulse within 1 % where it exceeds 10 N s
+    (measured: 3.0 %, 0.17 %, 0.5 %; docs/moving-car-check.md). About 4.5 min per case."""
+    import moving_fe
+
+    params = es.Parameters(output_interval=moving_fe.RECORD_INTERVAL)
+    r = es.simulate(case, params)
+    zhai = {k: np.asarray(r[k]) for k in r.columns}
+    fe = fm.run_rail(zhai, VALUES, dt=1.25e-4)
+    rows = moving_fe.compare(zhai, fe)
+    assert len(rows) == 4 * 5 * 4
+    for row in rows:
+        label = f"{row['window']} {row['shoe']} {row['measure']}: library {row['zhai']:.5g}, FE {row['fe']:.5g}"
+        if row["measure"] == "rms":
+            assert abs(row["diff_pct"]) <= 5.0, label
+        elif row["measure"] == "lowpass_peak":
+            assert abs(row["diff_pct"]) <= 10.0, label
+        elif row["measure"] == "plate_impulse" and row["fe"] > 10.0:
+            assert abs(row["diff_pct"]) <= 1.0, label
+    assert int(fe["unresolved"]) <= 10
+
+
+def _window_measures(case, params):
+    import all_modes
+
+    return all_modes.measures(all_modes.run(case, params))
+
+
+@pytest.mark.slow
+def test_all_modes_reference_against_the_defaults(benchmarks_on_path):
+    """Every rail mode kept (550: no truncation, no residual) against the defaults (138 + residual flexibility).
+
+    Where the response is steady (up-5 from start to cruise) the defaults agree within 2 % in steady amplitude,
+    4 % in low-passed peak and 3 % in plate impulse, and the rope within 0.5 %; up-5's cruise RMS of the upper-left
+    force (the issue's measure) within 1 %. Where the car rattles near the top landing (down-5's acceleration)
+    the reference itself is not converged: refining its mesh to 8 elements per span moves the plate impulse by
+    more than 50 %, so no claim is made there (docs/moving-car-check.md). About 3 min."""
+    import all_modes
+
+    defaults = es.Parameters()
+    reference = es.Parameters(n_rail_modes=all_modes.all_modes(defaults))
+    assert reference.n_rail_modes == 550
+    base, ref = all_modes.run("up-5", defaults), all_modes.run("up-5", reference)
+    mb, mr = all_modes.measures(base), all_modes.measures(ref)
+    for s in SHOES:
+        for w in ("start", "acceleration", "cruise"):
+            b, r = mb[s][w], mr[s][w]
+            assert b["amplitude"] == pytest.approx(r["amplitude"], rel=0.02), (s, w)
+            assert b["lowpass_peak"] == pytest.approx(r["lowpass_peak"], rel=0.04), (s, w)
+            if r["plate_impulse"] > 10.0:
+                assert b["plate_impulse"] == pytest.approx(r["plate_impulse"], rel=0.03), (s, w)
+            assert b["rope_peak"] == pytest.approx(r["rope_peak"], rel=0.005), (s, w)
+
+    def cruise_rms(cols):
+        m = (cols["time"] >= 20.0) & (cols["time"] <= 30.0)
+        return float(np.sqrt(np.mean(cols["shoe.F_UL"][m] ** 2)))
+
+    assert cruise_rms(base) == pytest.approx(cruise_rms(ref), rel=0.01)
+    # down-5's rattling start: the all-modes reference moves with its own mesh, the measure is not converged
+    coarse = _window_measures("down-5", reference)
+    fine_mesh = es.Parameters(rail_elements_per_span=8)
+    fine = _window_measures("down-5", es.Parameters(n_rail_modes=all_modes.all_modes(fine_mesh), rail_elements_per_span=8))
+    impulse = [sum(m[s]["acceleration"]["plate_impulse"] for s in SHOES) for m in (coarse, fine)]
+    assert abs(impulse[1] / impulse[0] - 1) > 0.5

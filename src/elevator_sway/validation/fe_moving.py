@@ -445,18 +445,19 @@ def run_moving_load(L: float = 2.5, EI: float = 2.1e5, rho_A: float = 13.54, P: 
         dt = T / 2000
     n = int(round(T / dt))
     dt = T / n
-    nm = Newmark(span.K, span.M, span.C, dt, np.zeros(span.n_dof))
     mid_dofs, mid_w = span.load_vector(0.5 * L)
     t = dt * np.arange(n + 1)
     fe, under = np.zeros(n + 1), np.zeros(n + 1)
-    for i in range(1, n + 1):
-        dofs, w = span.load_vector(speed * t[i])
-        f = np.zeros(span.n_dof)
-        f[dofs] += P * w
-        u = nm.predict(f)
-        nm.commit(u)
-        fe[i] = mid_w @ u[mid_dofs]
-        under[i] = w @ u[dofs]
+    with _single_thread():
+        nm = Newmark(span.K, span.M, span.C, dt, np.zeros(span.n_dof))
+        for i in range(1, n + 1):
+            dofs, w = span.load_vector(speed * t[i])
+            f = np.zeros(span.n_dof)
+            f[dofs] += P * w
+            u = nm.predict(f)
+            nm.commit(u)
+            fe[i] = mid_w @ u[mid_dofs]
+            under[i] = w @ u[dofs]
     series = moving_load_series(0.5 * L, t, L, EI, rho_A, P, speed)
     series_under = moving_load_series(speed * t, t, L, EI, rho_A, P, speed)
     return {"time": t, "fe": fe, "series": series, "fe_under": under, "series_under": series_under}
