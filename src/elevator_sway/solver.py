@@ -186,6 +186,10 @@ def _check(X, model, sway):
     return STATUS_OK
 
 
+ADVANCE_BUFFERS = 7
+"""Rows of the state scratch of :func:`advance_in`: (ADVANCE_BUFFERS, n) for the swapped state buffers."""
+
+
 @njit(cache=True)
 def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi,
             split_min, ratio_power, records):
@@ -193,17 +197,30 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
 
     ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
     interpolation inside a step). State arrays and ``carry`` are updated in
-    place; ``shoes`` holds the shoe data of the current state.
+    place; ``shoes`` holds the shoe data of the current state. :func:`advance_in` with new scratch arrays.
     """
+    phi_up, phi_low, z_cache = system.new_scratch(model.n_modes)
+    status, n_rec = advance_in(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model,
+                               psi, phi, split_min, ratio_power, records, np.empty((ADVANCE_BUFFERS, X_io.size)),
+                               np.empty_like(shoes), phi_up, phi_low, z_cache, np.empty(inputs.shape[1]))
+    return status, n_rec, shoes.copy()
+
+
+@njit(cache=True)
+def advance_in(X_io, V_io, A_io, A_prev_io, carry, shoes_io, n_steps, dt, inputs, record_every, model, psi, phi,
+               split_min, ratio_power, records, buffers, shoes_buffer, phi_up, phi_low, z_cache, inp):
+    """:func:`advance` on scratch arrays the caller passes (it allocates nothing, so that it compiles to code that
+    needs no runtime): ``buffers`` (ADVANCE_BUFFERS, n), ``shoes_buffer`` like ``shoes_io``, ``phi_up`` and
+    ``phi_low`` (n_modes,), ``z_cache`` (system.Z_CACHE_SIZE,), ``inp`` (7,). Returns (status, records written);
+    the shoe data of the final state are in ``shoes_io``."""
     n = X_io.size
     # work on swapped buffers (no copies per step); copied back on exit
-    X, V, A, A_prev = X_io.copy(), V_io.copy(), A_io.copy(), A_prev_io.copy()
-    Xn = np.empty(n)
-    Vn = np.empty(n)
-    An = np.empty(n)
-    phi_up, phi_low, z_cache = system.new_scratch(model.n_modes)
-    shoes_new = np.empty_like(shoes)
-    inp = np.empty(inputs.shape[1])
+    X, V, A, A_prev, Xn, Vn, An = buffers[0], buffers[1], buffers[2], buffers[3], buffers[4], buffers[5], buffers[6]
+    for i in range(n):
+        X[i], V[i], A[i], A_prev[i] = X_io[i], V_io[i], A_io[i], A_prev_io[i]
+    system.reset_z_cache(z_cache)
+    shoes, shoes_new = shoes_io, shoes_buffer
+    swapped = False
     n_rec = 0
     status = STATUS_OK
     F_rope = 0.0
@@ -243,6 +260,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
             V, Vn = Vn, V
             A_prev, A, An = A, An, A_prev
             shoes, shoes_new = shoes_new, shoes
+            swapped = not swapped
             carry[K_DTPREV] = h
             done = zhai.fraction_done(done, h, dt)
         carry[K_STEPS] += 1.0
@@ -254,11 +272,42 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
                 break
             _record(records[n_rec], carry[K_T], X, A, inputs[k + 1], shoes, F_rope, carry, model)
             n_rec += 1
-    X_io[:] = X
-    V_io[:] = V
-    A_io[:] = A
-    A_prev_io[:] = A_prev
-    return status, n_rec, shoes.copy()  # after the swaps ``shoes`` may be either buffer
+    for i in range(n):
+        X_io[i], V_io[i], A_io[i], A_prev_io[i] = X[i], V[i], A[i], A_prev[i]
+    if swapped:  # after the swaps the shoe data are in the other buffer
+        for i in range(shoes_io.shape[0]):
+            for j in range(shoes_io.shape[1]):
+                shoes_io[i, j] = shoes[i, j]
+    return status, n_rec
+
+
+@njit(cache=True)
+def start_state(X, V, A, A_prev, shoes, carry, inp, model, t0, first_dt, t0_block, clearance, phi_up, phi_low, z_cache,
+                row):
+    """The start of a run at rest from the state X under the inputs ``inp`` (7,) at ``t0`` [s]: sets the
+    velocities V to zero and fills the accelerations A and A_prev (a one-step start: psi = phi = 0 on the first
+    step), the shoe data, ``carry`` (zeroed; the previous step ``first_dt`` [s], the block start ``t0_block``
+    [s], Parameters.clearance ``clearance`` [m]) and the output row ``row`` (N_COLS,). Allocates nothing;
+    scratch as :func:`advance_in`."""
+    for i in range(carry.size):
+        carry[i] = 0.0
+    for i in range(X.size):
+        V[i] = 0.0
+    system.reset_z_cache(z_cache)
+    F_rope = system.accelerations(X, V, inp, model, phi_up, phi_low, z_cache, shoes, A)
+    for i in range(X.size):
+        A_prev[i] = A[i]
+    carry[K_T] = t0
+    carry[K_T0] = t0_block
+    carry[K_CLEARANCE] = clearance
+    carry[K_T_RECORD] = t0
+    carry[K_DTPREV] = first_dt
+    carry[K_DT] = first_dt
+    for s in range(4):
+        carry[K_FPREV + s] = shoes[s, S_FORCE]
+        carry[K_PPREV + s] = shoes[s, S_P]
+        carry[K_DMOLD + s] = shoes[s, S_MODAL]
+    _record(row, t0, X, A, inp, shoes, F_rope, carry, model)
 
 
 InputFn = Callable[[np.ndarray], np.ndarray]
@@ -392,27 +441,17 @@ class Solver:
         else:
             inp = np.asarray(inputs0, float)
         self._check_inputs(np.array([t0]), inp[None, :])
+        self.A_prev = np.zeros_like(self.X)
+        self.carry = np.zeros(CARRY_SIZE)
+        self.initial_record = np.empty(N_COLS)
         try:
-            F_rope = system.accelerations(self.X, self.V, inp, self.model, *system.new_scratch(self.model.n_modes),
-                                           self.shoes, self.A)
+            start_state(self.X, self.V, self.A, self.A_prev, self.shoes, self.carry, inp, self.model, t0, first_dt,
+                        t0 - ADAPT_BLOCK if self.adaptive else t0, params.clearance,
+                        *system.new_scratch(self.model.n_modes),
+                        self.initial_record)
         except ZeroDivisionError:
             raise ParameterError("the parameters give a degenerate system (a division by zero in the assembly); "
                                  "check the stiffnesses, masses and lengths") from None
-        self.A_prev = self.A.copy()  # one-step start (psi = phi = 0 on the first step)
-        self.carry = np.zeros(CARRY_SIZE)
-        self.carry[K_T] = t0
-        self.carry[K_T0] = t0
-        self.carry[K_CLEARANCE] = params.clearance
-        self.carry[K_T_RECORD] = t0
-        self.carry[K_DTPREV] = first_dt
-        self.carry[K_DT] = first_dt
-        if self.adaptive:
-            self.carry[K_T0] = t0 - ADAPT_BLOCK  # no block started yet
-        self.carry[K_FPREV:K_FPREV + 4] = self.shoes[:, S_FORCE]
-        self.carry[K_PPREV:K_PPREV + 4] = self.shoes[:, S_P]
-        self.carry[K_DMOLD:K_DMOLD + 4] = self.shoes[:, S_MODAL]
-        self.initial_record = np.empty(N_COLS)
-        _record(self.initial_record, t0, self.X, self.A, inp, self.shoes, F_rope, self.carry, self.model)
 
     @property
     def time(self) -> float:

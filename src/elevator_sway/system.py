@@ -138,11 +138,19 @@ Z_CACHE_SIZE = 7
 
 
 @njit(cache=True)
+def reset_z_cache(z_cache):
+    """Empty the rail-point cache ``z_cache`` (Z_CACHE_SIZE,) of :func:`accelerations` in place."""
+    for i in range(Z_CACHE_SIZE):
+        z_cache[i] = 0.0
+    z_cache[0] = Z_UNSET
+    z_cache[1] = Z_UNSET
+
+
+@njit(cache=True)
 def fresh_z_cache():
     """An empty rail-point cache for :func:`accelerations` (callable from compiled code too)."""
-    out = np.zeros(Z_CACHE_SIZE)
-    out[0] = Z_UNSET
-    out[1] = Z_UNSET
+    out = np.empty(Z_CACHE_SIZE)
+    reset_z_cache(out)
     return out
 
 

@@ -99,7 +99,7 @@ class ElevatorComponent:
         s = self.solver
         arrays = {"X": s.X, "V": s.V, "A": s.A, "A_prev": s.A_prev, "carry": s.carry, "shoes": s.shoes, "u": self.u,
                   "reached": self.reached, "row": self.row, "cfg": self.cfg, "work": self.work,
-                  "dt_table": self.dt_table}
+                  "dt_table": self.dt_table, **kernels.elevator_scratch(s.X.size, s.model.n_modes)}
         for name in kernels.ELEVATOR_ARRAYS:
             table.add(arrays[name])
         self.table = table.packed()

@@ -17,7 +17,20 @@ from ..building import modal_acceleration, modal_forcing, modal_propagate
 from ..inputs import INPUT_OK, INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..slots import indices, offsets
-from ..solver import K_DT, K_STEPS, K_T, K_T0, N_COLS, STATUS_OK, advance
+from ..solver import (
+    ADAPT_BLOCK,
+    ADVANCE_BUFFERS,
+    K_CLEARANCE,
+    K_DT,
+    K_STEPS,
+    K_T,
+    K_T0,
+    N_COLS,
+    STATUS_OK,
+    advance_in,
+    start_state,
+)
+from ..system import SHOE_FIELDS, Z_CACHE_SIZE
 from .fastpath import (
     DECLINED,
     DIVERGED,
@@ -31,8 +44,8 @@ from .fastpath import (
     unpack_model,
 )
 
-__all__ = ["step_ok", "dt_key", "elevator_step", "building_step", "drive_step", "drive_outputs",
-           "elevator_inputs_ok", "building_outputs",
+__all__ = ["elevator_scratch", "step_ok", "dt_key", "elevator_step", "building_step", "drive_step", "drive_outputs",
+           "elevator_inputs_ok", "building_outputs", "elevator_start", "elevator_input_rule",
            "ELEVATOR_FAST", "BUILDING_FAST", "DRIVE_FAST", "L_GRID"]
 
 L_GRID = 0.5
@@ -47,10 +60,23 @@ ELEVATOR_ARRAYS = (
     "cfg",       # ELEVATOR_CFG
     "work",      # ELEVATOR_WORK
     "dt_table",  # (capacity, 4) cached steps: l_lo, l_hi, a_min, dt
+    # scratch of the step (it allocates nothing, so that it also compiles to code without a runtime)
+    "buffers",   # (solver.ADVANCE_BUFFERS, n) state buffers of solver.advance_in
+    "shoes_buffer",  # like shoes
+    "phi_up", "phi_low",  # (n_modes,)
+    "z_cache",   # (system.Z_CACHE_SIZE,)
+    "inp",       # (7,)
+    "coef",      # (2, 7) the inputs' carry-forward coefficients c0, c1
+    "inputs",    # (INPUT_ROWS, 7) inputs at the Zhai steps of one chunk
+    "records",   # (1, N_COLS) the output row of a chunk
 )
+INPUT_ROWS = 1025
+"""Rows of the elevator's input scratch: a communication step of more Zhai steps is taken in chunks of
+INPUT_ROWS - 1 steps (the same steps; the state is checked for divergence at the end of each chunk)."""
 E_MODEL = 0
-(E_X, E_V, E_A, E_A_PREV, E_CARRY, E_SHOES, E_U, E_REACHED, E_ROW, E_CFG, E_WORK,
- E_DT) = range(MODEL_ENTRIES, MODEL_ENTRIES + len(ELEVATOR_ARRAYS))
+(E_X, E_V, E_A, E_A_PREV, E_CARRY, E_SHOES, E_U, E_REACHED, E_ROW, E_CFG, E_WORK, E_DT, E_BUFFERS, E_SHOES_BUFFER,
+ E_PHI_UP, E_PHI_LOW, E_Z_CACHE, E_INP, E_COEF, E_INPUTS,
+ E_RECORDS) = range(MODEL_ENTRIES, MODEL_ENTRIES + len(ELEVATOR_ARRAYS))
 E_ENTRIES = MODEL_ENTRIES + len(ELEVATOR_ARRAYS)
 ELEVATOR_CFG = ("psi", "phi", "split_min", "ratio_power", "l_lo", "l_hi", "g", "rho", "m_car")
 """The elevator's configuration: Zhai's psi, phi, split_min, ratio_power; then the input rule's limits
@@ -91,6 +117,15 @@ DC_PARKED, DC_L_PARKED = range(len(DRIVE_CFG))
 DRIVE_OUT = ("l", "v", "a", "jerk")
 """l [m], v [m/s], a [m/s2], jerk [m/s3]."""
 DS_T = 0  # the drive's state: its time [s]
+
+
+def elevator_scratch(n: int, n_modes: int) -> dict[str, np.ndarray]:
+    """New scratch arrays of :func:`elevator_step` for a state of ``n`` values and ``n_modes`` rail modes (the
+    ELEVATOR_ARRAYS from "buffers" on)."""
+    return {"buffers": np.zeros((ADVANCE_BUFFERS, n)), "shoes_buffer": np.zeros((4, len(SHOE_FIELDS))),
+            "phi_up": np.zeros(n_modes), "phi_low": np.zeros(n_modes), "z_cache": np.zeros(Z_CACHE_SIZE),
+            "inp": np.zeros(len(INPUTS)), "coef": np.zeros((2, len(INPUTS))), "inputs": np.zeros((INPUT_ROWS, 7)),
+            "records": np.zeros((1, N_COLS))}
 
 
 @njit(cache=True)
@@ -149,8 +184,8 @@ def elevator_step(tab, t, h):
     if not elevator_inputs_ok(u, cfg):
         return DECLINED
     l_lo, l_hi = cfg[EC_L_LO], cfg[EC_L_HI]
-    c0 = np.empty(7)
-    c1 = np.empty(7)
+    coef = f64_2d(tab, E_COEF)
+    c0, c1 = coef[0], coef[1]
     for j in range(7):
         offset = reached[j] - u[j] if j < _F else 0.0  # the actuator is held, not blended
         c0[j] = u[j] + offset
@@ -177,32 +212,70 @@ def elevator_step(tab, t, h):
     span = (t + h) - t0
     n = max(1, math.ceil(span / dt_limit - 1e-9))
     dt = span / n
-    inputs = np.empty((n + 1, 7))
-    for k in range(n + 1):
-        tau = (t0 + dt * k) - t
-        for j in range(7):
-            inputs[k, j] = c0[j] + tau * c1[j]
-        inputs[k, _L] = min(max(c0[_L] + tau * (c1[_L] + tau * c2_l), l_lo), l_hi)
     work[W_STATUS] = IN_PROGRESS
     work[W_MIN_DT] = min(work[W_MIN_DT], dt)
     carry[K_T0] = t0
     carry[K_STEPS] = 0.0
     carry[K_DT] = dt
     shoes = f64_2d(tab, E_SHOES)
-    row = f64_1d(tab, E_ROW)
-    records = np.empty((1, N_COLS))
-    status, _, shoes_out = advance(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV),
-                                   carry, shoes, n, dt, inputs, n, unpack_model(tab, E_MODEL), cfg[EC_PSI],
-                                   cfg[EC_PHI], cfg[EC_SPLIT_MIN], cfg[EC_RATIO_POWER], records)
-    shoes[:, :] = shoes_out
+    inputs, records = f64_2d(tab, E_INPUTS), f64_2d(tab, E_RECORDS)
+    model = unpack_model(tab, E_MODEL)
+    status = STATUS_OK
+    k0 = 0
+    while k0 < n:  # in chunks of at most INPUT_ROWS - 1 Zhai steps (one chunk for any usual step)
+        m = min(n - k0, inputs.shape[0] - 1)
+        for k in range(m + 1):
+            tau = (t0 + dt * (k0 + k)) - t
+            for j in range(7):
+                inputs[k, j] = c0[j] + tau * c1[j]
+            inputs[k, _L] = min(max(c0[_L] + tau * (c1[_L] + tau * c2_l), l_lo), l_hi)
+        status, _ = advance_in(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV), carry,
+                               shoes, m, dt, inputs, m, model, cfg[EC_PSI], cfg[EC_PHI], cfg[EC_SPLIT_MIN],
+                               cfg[EC_RATIO_POWER], records, f64_2d(tab, E_BUFFERS), f64_2d(tab, E_SHOES_BUFFER),
+                               f64_1d(tab, E_PHI_UP), f64_1d(tab, E_PHI_LOW), f64_1d(tab, E_Z_CACHE),
+                               f64_1d(tab, E_INP))
+        if status != STATUS_OK:
+            break
+        k0 += m
     if status != STATUS_OK:
         work[W_STATUS] = float(status)
         return DIVERGED
+    row = f64_1d(tab, E_ROW)
     for j in range(7):
         reached[j] = end[j]
-    row[:] = records[0]
+    for j in range(row.size):
+        row[j] = records[0, j]
     work[W_STATUS] = 0.0
     return DONE
+
+
+@njit(cache=True)
+def elevator_start(tab, t0, first_dt):
+    """The elevator's start at rest from the state in its table (entry E_X) under the inputs of entry E_U at
+    ``t0`` [s] (:func:`elevator_sway.solver.start_state`, the previous Zhai step ``first_dt`` [s]); the output
+    row at t0 into entry E_ROW. Returns DONE. For the native FMU, whose start is not assembled in Python."""
+    work, carry = f64_1d(tab, E_WORK), f64_1d(tab, E_CARRY)  # the carry holds the clearance [m] as set up
+    start_state(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV), f64_2d(tab, E_SHOES),
+                carry, f64_1d(tab, E_U), unpack_model(tab, E_MODEL), t0, first_dt, t0 - ADAPT_BLOCK, carry[K_CLEARANCE],
+                f64_1d(tab, E_PHI_UP), f64_1d(tab, E_PHI_LOW), f64_1d(tab, E_Z_CACHE), f64_1d(tab, E_ROW))
+    reached = f64_1d(tab, E_REACHED)
+    u = f64_1d(tab, E_U)
+    for j in range(7):
+        reached[j] = u[j]
+    work[W_STATUS] = 0.0
+    work[W_MIN_DT] = math.inf
+    work[W_N_DT] = 0.0
+    return DONE
+
+
+@njit(cache=True)
+def elevator_input_rule(tab, which):
+    """16 rule + column (:func:`elevator_sway.inputs.input_rule_broken`) for the inputs of entry E_U (``which``
+    0) or the carried-forward inputs at the step's end in the work array (1); 0 when every rule holds."""
+    cfg = f64_1d(tab, E_CFG)
+    u = f64_1d(tab, E_U) if which == 0 else f64_1d(tab, E_WORK)[W_END:W_END + 7]
+    rule, column = input_rule_broken(u, cfg[EC_L_LO], cfg[EC_L_HI], cfg[EC_G], cfg[EC_RHO], cfg[EC_M_CAR])
+    return 0 if rule == INPUT_OK else 16 * rule + column
 
 
 @njit(cache=True)
