@@ -11,6 +11,10 @@
    ``build/ssp/<experiment>.ssp`` each named experiment.
 
 Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/*.ssp``; prints what it built.
+
+``python build_fmu.py --native [--set NAME=VALUE ...]`` builds the native FMUs instead (no Python needed to run
+them; the model's setup frozen for the defaults or the parameters set): ``build/fmu-native/<Name>.fmu``
+(:mod:`elevator_sway.fmu.native`, docs/native-fmu.md).
 """
 from __future__ import annotations
 
@@ -88,8 +92,16 @@ def build_one(name: str, out: Path) -> Path:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default=str(ROOT / "build"), help="output folder (default build/)")
+    parser.add_argument("--native", action="store_true",
+                        help="build the native FMUs (no Python needed to run them) into <out>/fmu-native")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="with --native: a model parameter to freeze at VALUE (repeatable)")
     args = parser.parse_args(argv)
     out = Path(args.out)
+    if args.set and not args.native:
+        parser.error("--set needs --native (the pythonfmu FMUs take their parameters at run time)")
+    if args.native:
+        return _native(out / "fmu-native", args.set)
     from elevator_sway.extras import EXIT_MISSING, missing_message
 
     try:
@@ -107,6 +119,30 @@ def main(argv: list[str] | None = None) -> int:
     ssps = write_ssps(out / "ssp", fmus)
     print(f"built {ssps[0]} ({ssps[0].stat().st_size / 1e3:.0f} kB, the default experiment) and "
           f"{len(ssps) - 1} SSPs of the named experiments beside it in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _native(out: Path, sets: list[str]) -> int:
+    """Build the native FMUs; a --set that is malformed or that the setup refuses fails with its message."""
+    from elevator_sway.fmu.native import build_native
+    from elevator_sway.parameters import ParameterError
+
+    settings = {}
+    for item in sets:
+        name, eq, value = item.partition("=")
+        if not eq or not name.strip():
+            print(f"build_fmu.py: error: --set {item!r}: expected NAME=VALUE", file=sys.stderr)
+            return 2
+        settings[name.strip()] = value.strip()
+    t0 = time.perf_counter()
+    try:
+        paths = build_native(out, settings)
+    except (ParameterError, ValueError) as e:
+        print(f"build_fmu.py: error: {e}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(f"built {path} ({path.stat().st_size / 1e3:.0f} kB)")
+    print(f"built {len(paths)} native FMUs in {time.perf_counter() - t0:.1f} s")
     return 0
 
 

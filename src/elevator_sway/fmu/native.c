@@ -1,0 +1,793 @@
+/* elevator-sway native FMU: the FMI 2.0 co-simulation wrapper around the ahead-of-time compiled kernels.
+ *
+ * Built by elevator_sway.fmu.native with a generated header (-DES_HEADER="<FMU>.h") that defines MODEL_IDENTIFIER,
+ * MODEL_GUID, MODEL_<NAME>, the table entry indices (ES_*) and the VARIABLES table (value reference, type,
+ * causality, flags, table entry and index or -1, start, range, name, unit), and linked with the object of the
+ * kernels, which exports es_step_<FMU>, es_start_<FMU> (and es_rule_ElevatorRopeCarRail):
+ *   int f(int64_t *table, double, double)   -> DONE (1), DECLINED (2), NEED_SETUP (3), DIVERGED (4), -1 raised.
+ * No physics here: the wrapper loads the frozen arrays of resources/native.bin (size and FNV-1a hash checked),
+ * builds the kernels' table of (address, n0, n1) entries over them, keeps the variables, checks ranges,
+ * saves and restores the state, and puts every refusal into a logged message with fmi2Error.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fmi2Functions.h"
+
+typedef struct {
+    unsigned vr;
+    char type;      /* 'R', 'I', 'B' */
+    char causality; /* 'p'arameter, 'i'nput, 'o'utput, 'l'ocal */
+    int flags;      /* 1 settable, 2 frozen, 4 has min, 8 min open, 16 has max, 32 max open */
+    int entry;      /* table entry holding the value, -1: the instance's own values */
+    int index;
+    double start, lo, hi;
+    const char *name, *unit;
+} es_variable;
+
+#include ES_HEADER /* the generated header of this FMU */
+
+#define F_SETTABLE 1
+#define F_FROZEN 2
+#define F_LO 4
+#define F_LO_OPEN 8
+#define F_HI 16
+#define F_HI_OPEN 32
+
+#define DONE 1
+#define DECLINED 2
+#define NEED_SETUP 3
+#define DIVERGED 4
+
+#define CAT(a, b) a##b
+#define XCAT(a, b) CAT(a, b)
+#define STR(a) #a
+#define XSTR(a) STR(a)
+#define NAME XSTR(MODEL_IDENTIFIER)
+int XCAT(es_step_, MODEL_IDENTIFIER)(int64_t *table, double a, double b);
+int XCAT(es_start_, MODEL_IDENTIFIER)(int64_t *table, double a, double b);
+#ifdef MODEL_ELEVATORROPECARRAIL
+int es_rule_ElevatorRopeCarRail(int64_t *table, double a, double b);
+#endif
+
+/* numba's reference counting stays in the compiled code (NRT_decref on every array view), but every array the
+ * kernels see is a view without a memory owner (meminfo NULL) and the kernels allocate nothing, so its
+ * destructor call is never reached; defined here so that the binary needs no numba runtime. */
+__attribute__((visibility("hidden"))) void NRT_MemInfo_call_dtor(void *meminfo) { (void)meminfo; abort(); }
+
+/* ---- the frozen arrays ---------------------------------------------------------------------------------- */
+typedef struct {
+    char name[32];
+    int32_t kind; /* 0 shared (read only), 1 mutable (part of the state), 2 extra (not a table entry) */
+    int32_t dtype;
+    int64_t n0, n1;
+} es_array_header;
+
+typedef struct {
+    char *blob;           /* the resources file's payload */
+    int n;                /* arrays */
+    es_array_header **hdr;
+    double **data;
+} es_resources;
+
+enum { ST_INSTANTIATED, ST_INIT, ST_RUNNING, ST_TERMINATED };
+
+typedef struct {
+    fmi2CallbackFunctions cb;
+    char *instance;
+    int logging;
+    int state;
+    int failed;
+    double time;
+    double values[N_VARIABLES]; /* parameters and locals (and the start values of bound variables) */
+    es_resources res;
+    int n_entries;
+    int64_t *table;
+    char *mutable_block;  /* every mutable array, one after the other: the FMU state */
+    size_t mutable_size;
+    char *initial_block;  /* the mutable arrays as frozen (for reset) */
+} es_instance;
+
+typedef struct {
+    double time;
+    int state, failed;
+    double values[N_VARIABLES];
+    char *block;
+    size_t size;
+} es_state;
+
+static uint64_t fnv1a(const unsigned char *p, size_t n)
+{
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+    return h;
+}
+
+static void logf_(es_instance *c, fmi2Status status, const char *category, const char *fmt, ...)
+{
+    char msg[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (c && c->cb.logger && (c->logging || status >= fmi2Error))
+        c->cb.logger(c->cb.componentEnvironment, c->instance, status, category, "%s", msg);
+}
+
+static fmi2Status fail(es_instance *c, const char *fmt, ...)
+{
+    char msg[2048];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    c->failed = 1;
+    logf_(c, fmi2Error, "logStatusError", "%s", msg);
+    return fmi2Error;
+}
+
+static const es_variable *find_vr(fmi2ValueReference vr)
+{
+    for (int i = 0; i < N_VARIABLES; ++i)
+        if (VARIABLES[i].vr == vr) return &VARIABLES[i];
+    return NULL;
+}
+
+static int var_slot(const es_variable *v) { return (int)(v - VARIABLES); }
+
+static double *entry_f64(es_instance *c, int e) { return (double *)(intptr_t)c->table[3 * e]; }
+__attribute__((unused)) static int64_t entry_n0(es_instance *c, int e) { return c->table[3 * e + 1]; }
+static const es_variable *find_name(const char *name)
+{
+    for (int i = 0; i < N_VARIABLES; ++i)
+        if (!strcmp(VARIABLES[i].name, name)) return &VARIABLES[i];
+    return NULL;
+}
+__attribute__((unused)) static double value_of(es_instance *c, const char *name)
+{
+    const es_variable *v = find_name(name);
+    if (!v) return NAN;
+    if (v->entry >= 0) return entry_f64(c, v->entry)[v->index];
+    return c->values[var_slot(v)];
+}
+
+__attribute__((unused)) static double *extra(es_instance *c, const char *name, int64_t *n0, int64_t *n1)
+{
+    for (int i = 0; i < c->res.n; ++i)
+        if (c->res.hdr[i]->kind == 2 && !strncmp(c->res.hdr[i]->name, name, 32)) {
+            if (n0) *n0 = c->res.hdr[i]->n0;
+            if (n1) *n1 = c->res.hdr[i]->n1;
+            return c->res.data[i];
+        }
+    return NULL;
+}
+
+/* Read resources/native.bin: 0 and a logged message if it is missing or corrupt. */
+static int load_resources(es_instance *c, const char *location)
+{
+    char path[4096];
+    const char *loc = location ? location : "";
+    if (!strncmp(loc, "file://", 7)) loc += 7;
+    if (!strncmp(loc, "localhost/", 10)) loc += 9;
+    snprintf(path, sizeof path, "%s%s" "native.bin", loc, (*loc && loc[strlen(loc) - 1] == '/') ? "" : "/");
+    FILE *f = fopen(path, "rb");
+    if (!f) { logf_(c, fmi2Error, "logStatusError", "%s: cannot open the frozen model %s (resourceLocation %s)", NAME, path, location ? location : "(none)"); return 0; }
+    unsigned char head[24];
+    if (fread(head, 1, 24, f) != 24 || memcmp(head, "ESNATIV1", 8)) {
+        fclose(f);
+        logf_(c, fmi2Error, "logStatusError", "%s: %s is not a native model file (bad header)", NAME, path);
+        return 0;
+    }
+    uint64_t size, hash;
+    memcpy(&size, head + 8, 8);
+    memcpy(&hash, head + 16, 8);
+    if (size > (1ULL << 32)) { fclose(f); logf_(c, fmi2Error, "logStatusError", "%s: %s is corrupt (size %llu in its header)", NAME, path, (unsigned long long)size); return 0; }
+    char *blob = malloc(size ? size : 1);
+    size_t got = blob ? fread(blob, 1, size, f) : 0;
+    int extra_byte = fgetc(f) != EOF;
+    fclose(f);
+    if (!blob || got != size || extra_byte) {
+        free(blob);
+        logf_(c, fmi2Error, "logStatusError", "%s: %s is corrupt: %zu bytes of payload, its header says %llu", NAME, path, got + (size_t)extra_byte, (unsigned long long)size);
+        return 0;
+    }
+    if (fnv1a((unsigned char *)blob, size) != hash) {
+        free(blob);
+        logf_(c, fmi2Error, "logStatusError", "%s: %s is corrupt (its hash does not match its header)", NAME, path);
+        return 0;
+    }
+    uint32_t n;
+    memcpy(&n, blob, 4);
+    c->res.blob = blob;
+    c->res.n = (int)n;
+    c->res.hdr = calloc(n ? n : 1, sizeof *c->res.hdr);
+    c->res.data = calloc(n ? n : 1, sizeof *c->res.data);
+    size_t at = 8;
+    for (uint32_t i = 0; i < n; ++i) {
+        if (at + sizeof(es_array_header) > size) goto bad;
+        es_array_header *h = (es_array_header *)(blob + at);
+        at += sizeof(es_array_header);
+        if (h->n0 < 0 || h->n1 < 0 || (uint64_t)(h->n0 * h->n1) * 8 > size - at) goto bad;
+        c->res.hdr[i] = h;
+        c->res.data[i] = (double *)(blob + at);
+        at += (size_t)(h->n0 * h->n1) * 8;
+    }
+    if (at != size) goto bad;
+    return 1;
+bad:
+    logf_(c, fmi2Error, "logStatusError", "%s: %s is corrupt (its arrays do not fit its size)", NAME, path);
+    return 0;
+}
+
+/* The table over the arrays: shared ones point into the resources, mutable ones into the instance's block. */
+static int build_table(es_instance *c)
+{
+    size_t size = 0;
+    int n = 0;
+    for (int i = 0; i < c->res.n; ++i) {
+        if (c->res.hdr[i]->kind == 2) continue;
+        ++n;
+        if (c->res.hdr[i]->kind == 1) size += (size_t)(c->res.hdr[i]->n0 * c->res.hdr[i]->n1) * 8;
+    }
+    c->n_entries = n;
+    c->table = calloc(3 * (size_t)n + 1, sizeof(int64_t));
+    c->mutable_block = malloc(size ? size : 8);
+    c->initial_block = malloc(size ? size : 8);
+    c->mutable_size = size;
+    if (!c->table || !c->mutable_block || !c->initial_block) return 0;
+    size_t at = 0;
+    int e = 0;
+    for (int i = 0; i < c->res.n; ++i) {
+        es_array_header *h = c->res.hdr[i];
+        if (h->kind == 2) continue;
+        size_t bytes = (size_t)(h->n0 * h->n1) * 8;
+        double *p = c->res.data[i];
+        if (h->kind == 1) {
+            memcpy(c->mutable_block + at, p, bytes);
+            p = (double *)(c->mutable_block + at);
+            at += bytes;
+        }
+        c->table[3 * e] = (int64_t)(intptr_t)p;
+        c->table[3 * e + 1] = h->n0;
+        c->table[3 * e + 2] = h->n1;
+        ++e;
+    }
+    memcpy(c->initial_block, c->mutable_block, size);
+    return 1;
+}
+
+static void set_defaults(es_instance *c)
+{
+    memcpy(c->mutable_block, c->initial_block, c->mutable_size);
+    for (int i = 0; i < N_VARIABLES; ++i) {
+        c->values[i] = VARIABLES[i].start;
+        if (VARIABLES[i].entry >= 0 && VARIABLES[i].causality == 'i') entry_f64(c, VARIABLES[i].entry)[VARIABLES[i].index] = VARIABLES[i].start;
+    }
+    c->time = 0.0;
+    c->failed = 0;
+    c->state = ST_INSTANTIATED;
+}
+
+/* ---- the three models' start and step ----------------------------------------------------------------------- */
+static int step_follows(double t, double h, double now)
+{
+    return isfinite(h) && h > 0 && isfinite(t) && fabs(t - now) <= 1e-9 * fmax(1.0, fabs(t));
+}
+
+static fmi2Status refuse_step(es_instance *c, double t, double h, double now)
+{
+    if (!(isfinite(h) && h > 0)) return fail(c, "communication step size = %.17g s must be > 0", h);
+    return fail(c, "communication point t = %.17g s does not match the component's time %.12g s (steps must follow each other without gaps)", t, now);
+}
+
+#ifdef MODEL_ELEVATORROPECARRAIL
+static const char *INPUT_NAMES[7] = {"building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M"};
+static const char *INPUT_UNITS[7] = {"m", "m/s", "m", "m/s", "m/s2", "N", "N.m"};
+
+/* The input rule's answer in words (as elevator_sway.inputs.input_error). */
+static fmi2Status input_refused(es_instance *c, int code, const double *u, const char *what)
+{
+    int rule = code / 16, col = code % 16;
+    double *cfg = entry_f64(c, ES_E_CFG); /* kernels.ELEVATOR_CFG */
+    double l_lo = cfg[4], l_hi = cfg[5], g = cfg[6], rho = cfg[7], m_car = cfg[8];
+    const char *n = INPUT_NAMES[col], *unit = INPUT_UNITS[col];
+    double v = u[col];
+    switch (rule) {
+    case 1: return fail(c, "%s%s = %.17g %s is not finite", what, n, v, unit);
+    case 2: return fail(c, "%s%s = %.17g %s is outside the hoistway: the rope length must lie in [%g, %g] m (top landing to bottom landing)", what, n, v, unit, l_lo, l_hi);
+    case 3: return fail(c, "%s%s = %.17g %s is outside (-g, g) = (-%.17g, %.17g) m/s2 (at a >= g the rope goes slack; beyond -g no elevator drive goes)", what, n, v, unit, g, g);
+    default: {
+        double v_crit = sqrt((m_car + rho * u[2]) * (g - u[4]) / rho);
+        return fail(c, "%s%s = %.17g %s reaches the rope's critical speed %.4g m/s (MODEL.md 3 needs T - rho v^2 > 0)", what, n, v, unit, v_crit);
+    }
+    }
+}
+
+static fmi2Status model_start(es_instance *c)
+{
+    int64_t n_starts, n_state;
+    double *ls = extra(c, "start.l", &n_starts, NULL);
+    double *xs = extra(c, "start.X", NULL, &n_state);
+    double *dts = extra(c, "start.dt", NULL, NULL);
+    double *u = entry_f64(c, ES_E_U);
+    if (!ls || !xs || !dts) return fail(c, "the frozen model has no parked starts");
+    int code = es_rule_ElevatorRopeCarRail(c->table, 0.0, 0.0);
+    if (code > 0) return input_refused(c, code, u, "");
+    int k = -1;
+    for (int i = 0; i < n_starts; ++i)
+        if (fabs(ls[i] - u[2]) <= 1e-9 * fmax(1.0, fabs(u[2]))) { k = i; break; }
+    if (k < 0)
+        return fail(c, "drive.l = %.17g m at the start: this native build froze the parked equilibrium at the landings' rope lengths only (%g ... %g m, %d lengths: H - z_c(k) - h_T); start at a landing, or use the pythonfmu FMU", u[2], ls[0], ls[n_starts - 1], (int)n_starts);
+    if (n_state != entry_n0(c, ES_E_X)) return fail(c, "the frozen model's state size does not match its table");
+    memcpy(entry_f64(c, ES_E_X), xs + k * n_state, (size_t)n_state * 8);
+    int r = XCAT(es_start_, MODEL_IDENTIFIER)(c->table, c->time, dts[k]);
+    if (r != DONE) return fail(c, "the parameters give a degenerate system (a division by zero in the assembly)");
+    return fmi2OK;
+}
+
+/* the frozen Zhai step of a stability key, or 0 */
+static double frozen_dt(es_instance *c, const double *key)
+{
+    int64_t n;
+    double *keys = extra(c, "dt.keys", &n, NULL);
+    if (!keys) return 0.0;
+    long lo = 0, hi = (long)n - 1;
+    while (lo <= hi) { /* sorted by (lo, hi, a_min) */
+        long mid = (lo + hi) / 2;
+        const double *k = keys + 4 * mid;
+        int cmp = 0;
+        for (int j = 0; j < 3 && !cmp; ++j) cmp = (k[j] < key[j]) ? -1 : (k[j] > key[j]) ? 1 : 0;
+        if (!cmp) return k[3];
+        if (cmp < 0) lo = mid + 1; else hi = mid - 1;
+    }
+    return 0.0;
+}
+
+static fmi2Status model_step(es_instance *c, double t, double h)
+{
+    double *carry = entry_f64(c, ES_E_CARRY), *work = entry_f64(c, ES_E_WORK), *u = entry_f64(c, ES_E_U);
+    if (!step_follows(t, h, carry[ES_K_T])) return refuse_step(c, t, h, carry[ES_K_T]);
+    for (int attempt = 0; attempt < 3; ++attempt) {
+        int r = es_step_ElevatorRopeCarRail(c->table, t, h);
+        if (r == DONE) { c->time = carry[ES_K_T]; return fmi2OK; }
+        if (r == NEED_SETUP) {
+            double *key = work + ES_W_KEY;
+            double dt = frozen_dt(c, key);
+            if (dt == 0.0)
+                return fail(c, "no frozen stability bound for rope lengths [%.17g, %.17g] m at accelerations down to %.17g m/s2: this native build froze the ranges a communication step covers up to 4 m of rope travel, at drive.a >= -1.5 m/s2; take smaller steps, or use the pythonfmu FMU", key[0], key[1], key[2]);
+            double *table = entry_f64(c, ES_E_DT);
+            int64_t cap = entry_n0(c, ES_E_DT);
+            int64_t n = (int64_t)work[ES_W_N_DT];
+            if (n >= cap) n = 0;
+            table[4 * n] = key[0]; table[4 * n + 1] = key[1]; table[4 * n + 2] = key[2]; table[4 * n + 3] = dt;
+            work[ES_W_N_DT] = (double)(n + 1);
+            continue;
+        }
+        if (r == DECLINED) {
+            int code = es_rule_ElevatorRopeCarRail(c->table, 0.0, 0.0);
+            if (code > 0) return input_refused(c, code, u, "");
+            code = es_rule_ElevatorRopeCarRail(c->table, 1.0, 0.0);
+            if (code > 0) return input_refused(c, code, work + ES_W_END, "the inputs carried forward over the step leave the model's range: ");
+            return fail(c, "the step from t = %.17g s over h = %.17g s was refused", t, h);
+        }
+        if (r == -1 || work[ES_W_STATUS] == ES_IN_PROGRESS)
+            return fail(c, "the integration diverged (the compiled step stopped part way: a division by zero; the state or inputs left the model) near t = %.4f s", carry[ES_K_T]);
+        return fail(c, "the integration diverged (%s) near t = %.4f s with dt = %g s; reduce dt or check the inputs", work[ES_W_STATUS] == 1.0 ? "non-finite state" : "state beyond physical bounds", carry[ES_K_T], carry[ES_K_DT]);
+    }
+    return fail(c, "the elevator step found no cached stability bound after adding it");
+}
+#endif
+
+#ifdef MODEL_BUILDINGSWAY
+static fmi2Status model_start(es_instance *c)
+{
+    double *cfg = entry_f64(c, ES_B_CFG), *state = entry_f64(c, ES_B_STATE), *in = entry_f64(c, ES_B_IN);
+    double excitation = value_of(c, "excitation");
+    if (excitation != 1.0)
+        return fail(c, "excitation = %g: this native build has the sine (excitation = 1) only; the fundamental-mode model (2) needs its propagator, which is not compiled in yet: use the pythonfmu FMU", excitation);
+    double T1 = value_of(c, "T1"), t_start = value_of(c, "t_start");
+    cfg[0] = 0.0;
+    cfg[1] = value_of(c, "A_roof");
+    cfg[2] = 2 * M_PI / T1; /* as BuildingComponent: omega = 2 pi / T1 */
+    cfg[3] = t_start;
+    cfg[4] = value_of(c, "zeta");
+    cfg[5] = value_of(c, "participation");
+    cfg[6] = value_of(c, "modal_mass");
+    cfg[7] = t_start;
+    for (int i = 0; i < 4; ++i) state[i] = 0.0;
+    state[0] = c->time;
+    (void)in;
+    XCAT(es_start_, MODEL_IDENTIFIER)(c->table, 0.0, 0.0);
+    return fmi2OK;
+}
+
+static fmi2Status model_step(es_instance *c, double t, double h)
+{
+    double *state = entry_f64(c, ES_B_STATE), *in = entry_f64(c, ES_B_IN);
+    if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
+    int r = es_step_BuildingSway(c->table, t, h);
+    if (r == DONE) { c->time = state[0]; return fmi2OK; }
+    if (!isfinite(in[0])) return fail(c, "ground.a = %.17g is not finite", in[0]);
+    if (!isfinite(in[1])) return fail(c, "wind.F = %.17g is not finite", in[1]);
+    if (fabs(in[0]) > 100.0) return fail(c, "ground.a = %.17g m/s2 is outside [-100, 100] m/s2 (10 g)", in[0]);
+    if (r == DIVERGED) return fail(c, "the building model diverged at t = %.6g s", t + h);
+    return fail(c, "the building step from t = %.17g s over h = %.17g s was refused", t, h);
+}
+#endif
+
+#ifdef MODEL_ELEVATORDRIVE
+static fmi2Status model_start(es_instance *c)
+{
+    double *cfg = entry_f64(c, ES_D_CFG), *state = entry_f64(c, ES_D_STATE), *profile = entry_f64(c, ES_D_PROFILE);
+    int64_t n_run, n_table = entry_n0(c, ES_D_PROFILE);
+    double *run = extra(c, "run.profile", &n_run, NULL);
+    if (!run || n_run != n_table) return fail(c, "the frozen model has no run profile of the table's size");
+    int parked = value_of(c, "parked") != 0.0;
+    cfg[0] = parked ? 1.0 : 0.0;
+    cfg[1] = parked ? value_of(c, "l_start") : 0.0;
+    if (parked) memset(profile, 0, (size_t)n_table * 8);
+    else memcpy(profile, run, (size_t)n_table * 8);
+    state[0] = c->time;
+    XCAT(es_start_, MODEL_IDENTIFIER)(c->table, 0.0, 0.0);
+    return fmi2OK;
+}
+
+static fmi2Status model_step(es_instance *c, double t, double h)
+{
+    double *state = entry_f64(c, ES_D_STATE);
+    if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
+    if (es_step_ElevatorDrive(c->table, t, h) != DONE) return refuse_step(c, t, h, state[0]);
+    c->time = state[0];
+    return fmi2OK;
+}
+#endif
+
+/* ---- FMI 2.0 ------------------------------------------------------------------------------------------- */
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t n, const fmi2String categories[])
+{
+    (void)n; (void)categories;
+    if (!comp) return fmi2Error;
+    ((es_instance *)comp)->logging = loggingOn != 0;
+    return fmi2OK;
+}
+
+static void free_instance(es_instance *c)
+{
+    if (!c) return;
+    free(c->res.blob); free(c->res.hdr); free(c->res.data);
+    free(c->table); free(c->mutable_block); free(c->initial_block); free(c->instance);
+    free(c);
+}
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    (void)visible;
+    es_instance *c = calloc(1, sizeof *c);
+    if (!c) return NULL;
+    if (functions) c->cb = *functions;
+    c->instance = strdup(instanceName ? instanceName : NAME);
+    c->logging = loggingOn != 0;
+    if (fmuType != fmi2CoSimulation) {
+        logf_(c, fmi2Error, "logStatusError", "%s: only co-simulation is supported", NAME);
+        free_instance(c);
+        return NULL;
+    }
+    if (fmuGUID && strcmp(fmuGUID, MODEL_GUID)) {
+        logf_(c, fmi2Error, "logStatusError", "%s: GUID %s does not match this binary's %s", NAME, fmuGUID, MODEL_GUID);
+        free_instance(c);
+        return NULL;
+    }
+    if (!load_resources(c, fmuResourceLocation) || !build_table(c)) {
+        free_instance(c);
+        return NULL;
+    }
+    set_defaults(c);
+    logf_(c, fmi2OK, "logAll", "%s: native build, frozen model loaded", NAME);
+    return c;
+}
+
+void fmi2FreeInstance(fmi2Component comp) { free_instance((es_instance *)comp); }
+
+fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
+{
+    (void)toleranceDefined; (void)tolerance; (void)stopTimeDefined; (void)stopTime;
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    if (c->failed) return fmi2Error;
+    if (c->state != ST_INSTANTIATED) return fail(c, "fmi2SetupExperiment is allowed only before initialisation");
+    if (!isfinite(startTime)) return fail(c, "startTime = %g s is not finite", startTime);
+    c->time = startTime;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterInitializationMode(fmi2Component comp)
+{
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    if (c->state != ST_INSTANTIATED) return fail(c, "fmi2EnterInitializationMode: not in the instantiated state");
+    c->state = ST_INIT;
+    return fmi2OK;
+}
+
+fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
+{
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    if (c->state != ST_INIT) return fail(c, "fmi2ExitInitializationMode: not in initialisation mode");
+    fmi2Status s = model_start(c);
+    if (s != fmi2OK) return s;
+    c->state = ST_RUNNING;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Terminate(fmi2Component comp)
+{
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    c->state = ST_TERMINATED;
+    return fmi2OK;
+}
+
+fmi2Status fmi2Reset(fmi2Component comp)
+{
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    set_defaults(c);
+    return fmi2OK;
+}
+
+static int in_range(const es_variable *v, double x)
+{
+    if (!isfinite(x)) return 0;
+    if (v->flags & F_LO) { if ((v->flags & F_LO_OPEN) ? !(x > v->lo) : !(x >= v->lo)) return 0; }
+    if (v->flags & F_HI) { if ((v->flags & F_HI_OPEN) ? !(x < v->hi) : !(x <= v->hi)) return 0; }
+    return 1;
+}
+
+static fmi2Status set_value(es_instance *c, fmi2ValueReference vr, double x, char type)
+{
+    const es_variable *v = find_vr(vr);
+    if (!v || v->type != type) return fail(c, "value reference %u is no %s variable of %s", vr, type == 'R' ? "Real" : type == 'I' ? "Integer" : "Boolean", NAME);
+    if (v->causality == 'o' || v->causality == 'l') return fail(c, "%s is an %s variable: it cannot be set", v->name, v->causality == 'o' ? "output" : "local");
+    if (v->causality == 'p' && (v->flags & F_FROZEN)) {
+        if (x == v->start) return fmi2OK;
+        return fail(c, "%s = %.17g: this native FMU was built for %s = %.17g %s, frozen with the model's setup; rebuild with python build_fmu.py --native --set %s=%.17g (or use the pythonfmu FMU, where it can be set)", v->name, x, v->name, v->start, v->unit, v->name, x);
+    }
+    if (v->causality == 'p' && c->state != ST_INSTANTIATED && c->state != ST_INIT)
+        return fail(c, "%s is a fixed parameter: it can be set only before the end of initialisation", v->name);
+    if (!in_range(v, x)) {
+        if (!isfinite(x)) return fail(c, "%s = %.17g %s is not finite", v->name, x, v->unit);
+        return fail(c, "%s = %.17g %s is outside its range %s%g, %g%s %s", v->name, x, v->unit, (v->flags & F_LO_OPEN) ? "(" : "[", (v->flags & F_LO) ? v->lo : -INFINITY, (v->flags & F_HI) ? v->hi : INFINITY, (v->flags & F_HI_OPEN) ? ")" : "]", v->unit);
+    }
+    if (type == 'I' && v->causality == 'p' && !strcmp(v->name, "direction") && x != 1.0 && x != -1.0)
+        return fail(c, "direction = %g must be 1 (up) or -1 (down)", x);
+    if (v->entry >= 0) entry_f64(c, v->entry)[v->index] = x;
+    c->values[var_slot(v)] = x;
+    return fmi2OK;
+}
+
+static fmi2Status get_value(es_instance *c, fmi2ValueReference vr, double *x, char type)
+{
+    const es_variable *v = find_vr(vr);
+    if (!v || v->type != type) return fail(c, "value reference %u is no %s variable of %s", vr, type == 'R' ? "Real" : type == 'I' ? "Integer" : "Boolean", NAME);
+    if (!strcmp(v->name, "fmu.failed")) *x = c->failed;
+    else if (!strcmp(v->name, "fmu.python_steps")) *x = 0.0;
+    else if (v->entry >= 0) *x = entry_f64(c, v->entry)[v->index];
+    else *x = c->values[var_slot(v)];
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[])
+{
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i)
+        if (set_value(c, vr[i], value[i], 'R') != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[])
+{
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i)
+        if (set_value(c, vr[i], (double)value[i], 'I') != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
+{
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i)
+        if (set_value(c, vr[i], value[i] ? 1.0 : 0.0, 'B') != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
+{
+    (void)vr; (void)value;
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    return nvr ? fail(c, "%s has no String variables", NAME) : fmi2OK;
+}
+
+fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[])
+{
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i)
+        if (get_value(c, vr[i], &value[i], 'R') != fmi2OK) return fmi2Error;
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[])
+{
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i) {
+        double x;
+        if (get_value(c, vr[i], &x, 'I') != fmi2OK) return fmi2Error;
+        value[i] = (fmi2Integer)x;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
+{
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    for (size_t i = 0; i < nvr; ++i) {
+        double x;
+        if (get_value(c, vr[i], &x, 'B') != fmi2OK) return fmi2Error;
+        value[i] = x != 0.0;
+    }
+    return fmi2OK;
+}
+
+fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
+{
+    (void)vr; (void)value;
+    es_instance *c = comp;
+    if (!c) return fmi2Error;
+    return nvr ? fail(c, "%s has no String variables", NAME) : fmi2OK;
+}
+
+fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
+{
+    (void)noSetFMUStatePriorToCurrentPoint;
+    es_instance *c = comp;
+    if (!c || c->failed) return fmi2Error;
+    if (c->state != ST_RUNNING) return fail(c, "fmi2DoStep: the instance is %s", c->state == ST_TERMINATED ? "terminated" : "not initialised");
+    return model_step(c, t, h);
+}
+
+fmi2Status fmi2CancelStep(fmi2Component comp) { (void)comp; return fmi2Error; }
+
+static fmi2Status no_status(fmi2Component comp)
+{
+    es_instance *c = comp;
+    if (c) fail(c, "%s has no asynchronous step status", NAME);
+    return fmi2Discard;
+}
+fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v) { (void)s; (void)v; return no_status(c); }
+fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) { (void)s; (void)v; return no_status(c); }
+fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *v) { (void)s; (void)v; return no_status(c); }
+fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *v) { (void)s; (void)v; return no_status(c); }
+fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *v) { (void)s; (void)v; return no_status(c); }
+
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return comp ? fail(comp, "%s cannot interpolate inputs (canInterpolateInputs = false)", NAME) : fmi2Error;
+}
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr; (void)nvr; (void)order; (void)value;
+    return comp ? fail(comp, "%s provides no output derivatives", NAME) : fmi2Error;
+}
+fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[], size_t nz, const fmi2Real du[], fmi2Real dz[])
+{
+    (void)u; (void)nu; (void)z; (void)nz; (void)du; (void)dz;
+    return comp ? fail(comp, "%s provides no directional derivatives", NAME) : fmi2Error;
+}
+
+/* ---- state --------------------------------------------------------------------------------------------- */
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *out)
+{
+    es_instance *c = comp;
+    if (!c || !out) return fmi2Error;
+    es_state *s = *out ? (es_state *)*out : calloc(1, sizeof *s);
+    if (!s) return fail(c, "out of memory");
+    if (s->size != c->mutable_size) { free(s->block); s->block = malloc(c->mutable_size ? c->mutable_size : 8); s->size = c->mutable_size; }
+    if (!s->block) return fail(c, "out of memory");
+    memcpy(s->block, c->mutable_block, c->mutable_size);
+    memcpy(s->values, c->values, sizeof c->values);
+    s->time = c->time; s->state = c->state; s->failed = c->failed;
+    *out = s;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
+{
+    es_instance *c = comp;
+    es_state *s = state;
+    if (!c) return fmi2Error;
+    if (!s || s->size != c->mutable_size) return fail(c, "fmi2SetFMUstate: not a state of this FMU");
+    memcpy(c->mutable_block, s->block, c->mutable_size);
+    memcpy(c->values, s->values, sizeof c->values);
+    c->time = s->time; c->state = s->state; c->failed = s->failed;
+    return fmi2OK;
+}
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state)
+{
+    (void)comp;
+    if (state && *state) { es_state *s = *state; free(s->block); free(s); *state = NULL; }
+    return fmi2OK;
+}
+
+#define SER_MAGIC "ESSTATE1"
+static size_t serial_size(es_instance *c) { return 8 + 8 + 16 + 8 + sizeof c->values + c->mutable_size; }
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *size)
+{
+    (void)state;
+    es_instance *c = comp;
+    if (!c || !size) return fmi2Error;
+    *size = serial_size(c);
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte data[], size_t size)
+{
+    es_instance *c = comp;
+    es_state *s = state;
+    if (!c) return fmi2Error;
+    if (!s || s->size != c->mutable_size || size < serial_size(c)) return fail(c, "fmi2SerializeFMUstate: wrong state or buffer size");
+    char *p = data;
+    memcpy(p, SER_MAGIC, 8); p += 8;
+    uint64_t hash = fnv1a((const unsigned char *)MODEL_GUID, strlen(MODEL_GUID));
+    memcpy(p, &hash, 8); p += 8;
+    int32_t st[4] = {s->state, s->failed, 0, 0};
+    memcpy(p, st, 16); p += 16;
+    memcpy(p, &s->time, 8); p += 8;
+    memcpy(p, s->values, sizeof s->values); p += sizeof s->values;
+    memcpy(p, s->block, s->size);
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serializedState[], size_t size, fmi2FMUstate *state)
+{
+    es_instance *c = comp;
+    if (!c || !state) return fmi2Error;
+    const char *p = serializedState;
+    uint64_t hash = fnv1a((const unsigned char *)MODEL_GUID, strlen(MODEL_GUID)), got;
+    if (size != serial_size(c) || memcmp(p, SER_MAGIC, 8)) return fail(c, "fmi2DeSerializeFMUstate: not a serialised state of %s (size %zu, expected %zu)", NAME, size, serial_size(c));
+    memcpy(&got, p + 8, 8);
+    if (got != hash) return fail(c, "fmi2DeSerializeFMUstate: a state of another build (GUID)");
+    es_state *s = calloc(1, sizeof *s);
+    if (!s) return fail(c, "out of memory");
+    s->block = malloc(c->mutable_size ? c->mutable_size : 8);
+    s->size = c->mutable_size;
+    if (!s->block) { free(s); return fail(c, "out of memory"); }
+    p += 16;
+    int32_t st[4];
+    memcpy(st, p, 16); p += 16;
+    s->state = st[0]; s->failed = st[1];
+    memcpy(&s->time, p, 8); p += 8;
+    memcpy(s->values, p, sizeof s->values); p += sizeof s->values;
+    memcpy(s->block, p, s->size);
+    if (*state) { es_state *old = *state; free(old->block); free(old); }
+    *state = s;
+    return fmi2OK;
+}
