@@ -106,6 +106,28 @@ static uint64_t fnv1a(const unsigned char *p, size_t n)
     return h;
 }
 
+/* x with the fewest digits that read back as x (as Python's repr); 8 rotating buffers for one message */
+static const char *num(double x)
+{
+    static char buffers[8][32];
+    static int next = 0;
+    char *b = buffers[next++ & 7];
+    if (isnan(x)) return "nan";
+    if (isinf(x)) return x > 0 ? "inf" : "-inf";
+    int digits = 1;
+    for (; digits < 17; ++digits) {
+        snprintf(b, 32, "%.*g", digits, x);
+        if (strtod(b, NULL) == x) break;
+    }
+    double a = fabs(x);
+    if (a >= 1.0 && a < 1e16) { /* all integer digits, no exponent: 1000, not 1e+03 */
+        int whole = (int)floor(log10(a)) + 1;
+        if (whole > digits) digits = whole;
+    }
+    snprintf(b, 32, "%.*g", digits, x);
+    return b;
+}
+
 static void logf_(es_instance *c, fmi2Status status, const char *category, const char *fmt, ...)
 {
     char msg[2048];
@@ -113,8 +135,16 @@ static void logf_(es_instance *c, fmi2Status status, const char *category, const
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    /* the message itself is the format (hosts such as fmpy cannot read variadic arguments): '%' doubled */
+    char fmt_escaped[4200];
+    size_t j = 0;
+    for (size_t i = 0; msg[i] && j + 2 < sizeof fmt_escaped; ++i) {
+        if (msg[i] == '%') fmt_escaped[j++] = '%';
+        fmt_escaped[j++] = msg[i];
+    }
+    fmt_escaped[j] = 0;
     if (c && c->cb.logger && (c->logging || status >= fmi2Error))
-        c->cb.logger(c->cb.componentEnvironment, c->instance, status, category, "%s", msg);
+        c->cb.logger(c->cb.componentEnvironment, c->instance, status, category, fmt_escaped);
 }
 
 static fmi2Status fail(es_instance *c, const char *fmt, ...)
@@ -279,8 +309,8 @@ static int step_follows(double t, double h, double now)
 
 static fmi2Status refuse_step(es_instance *c, double t, double h, double now)
 {
-    if (!(isfinite(h) && h > 0)) return fail(c, "communication step size = %.17g s must be > 0", h);
-    return fail(c, "communication point t = %.17g s does not match the component's time %.12g s (steps must follow each other without gaps)", t, now);
+    if (!(isfinite(h) && h > 0)) return fail(c, "communication step size = %s s must be > 0", num(h));
+    return fail(c, "communication point t = %s s does not match the component's time %.12g s (steps must follow each other without gaps)", num(t), now);
 }
 
 #ifdef MODEL_ELEVATORROPECARRAIL
@@ -296,12 +326,12 @@ static fmi2Status input_refused(es_instance *c, int code, const double *u, const
     const char *n = INPUT_NAMES[col], *unit = INPUT_UNITS[col];
     double v = u[col];
     switch (rule) {
-    case 1: return fail(c, "%s%s = %.17g %s is not finite", what, n, v, unit);
-    case 2: return fail(c, "%s%s = %.17g %s is outside the hoistway: the rope length must lie in [%g, %g] m (top landing to bottom landing)", what, n, v, unit, l_lo, l_hi);
-    case 3: return fail(c, "%s%s = %.17g %s is outside (-g, g) = (-%.17g, %.17g) m/s2 (at a >= g the rope goes slack; beyond -g no elevator drive goes)", what, n, v, unit, g, g);
+    case 1: return fail(c, "%s%s = %s %s is not finite", what, n, num(v), unit);
+    case 2: return fail(c, "%s%s = %s %s is outside the hoistway: the rope length must lie in [%g, %g] m (top landing to bottom landing)", what, n, num(v), unit, l_lo, l_hi);
+    case 3: return fail(c, "%s%s = %s %s is outside (-g, g) = (-%s, %s) m/s2 (at a >= g the rope goes slack; beyond -g no elevator drive goes)", what, n, num(v), unit, num(g), num(g));
     default: {
         double v_crit = sqrt((m_car + rho * u[2]) * (g - u[4]) / rho);
-        return fail(c, "%s%s = %.17g %s reaches the rope's critical speed %.4g m/s (MODEL.md 3 needs T - rho v^2 > 0)", what, n, v, unit, v_crit);
+        return fail(c, "%s%s = %s %s reaches the rope's critical speed %.4g m/s (MODEL.md 3 needs T - rho v^2 > 0)", what, n, num(v), unit, v_crit);
     }
     }
 }
@@ -320,7 +350,7 @@ static fmi2Status model_start(es_instance *c)
     for (int i = 0; i < n_starts; ++i)
         if (fabs(ls[i] - u[2]) <= 1e-9 * fmax(1.0, fabs(u[2]))) { k = i; break; }
     if (k < 0)
-        return fail(c, "drive.l = %.17g m at the start: this native build froze the parked equilibrium at the landings' rope lengths only (%g ... %g m, %d lengths: H - z_c(k) - h_T); start at a landing, or use the pythonfmu FMU", u[2], ls[0], ls[n_starts - 1], (int)n_starts);
+        return fail(c, "drive.l = %s m at the start: this native build froze the parked equilibrium at the landings' rope lengths only (%g ... %g m, %d lengths: H - z_c(k) - h_T); start at a landing, or use the pythonfmu FMU", num(u[2]), ls[0], ls[n_starts - 1], (int)n_starts);
     if (n_state != entry_n0(c, ES_E_X)) return fail(c, "the frozen model's state size does not match its table");
     memcpy(entry_f64(c, ES_E_X), xs + k * n_state, (size_t)n_state * 8);
     int r = XCAT(es_start_, MODEL_IDENTIFIER)(c->table, c->time, dts[k]);
@@ -357,7 +387,7 @@ static fmi2Status model_step(es_instance *c, double t, double h)
             double *key = work + ES_W_KEY;
             double dt = frozen_dt(c, key);
             if (dt == 0.0)
-                return fail(c, "no frozen stability bound for rope lengths [%.17g, %.17g] m at accelerations down to %.17g m/s2: this native build froze the ranges a communication step covers up to 4 m of rope travel, at drive.a >= -1.5 m/s2; take smaller steps, or use the pythonfmu FMU", key[0], key[1], key[2]);
+                return fail(c, "no frozen stability bound for rope lengths [%s, %s] m at accelerations down to %s m/s2: this native build froze the ranges a communication step covers up to 4 m of rope travel, at drive.a >= -1.5 m/s2; take smaller steps, or use the pythonfmu FMU", num(key[0]), num(key[1]), num(key[2]));
             double *table = entry_f64(c, ES_E_DT);
             int64_t cap = entry_n0(c, ES_E_DT);
             int64_t n = (int64_t)work[ES_W_N_DT];
@@ -371,7 +401,7 @@ static fmi2Status model_step(es_instance *c, double t, double h)
             if (code > 0) return input_refused(c, code, u, "");
             code = es_rule_ElevatorRopeCarRail(c->table, 1.0, 0.0);
             if (code > 0) return input_refused(c, code, work + ES_W_END, "the inputs carried forward over the step leave the model's range: ");
-            return fail(c, "the step from t = %.17g s over h = %.17g s was refused", t, h);
+            return fail(c, "the step from t = %s s over h = %s s was refused", num(t), num(h));
         }
         if (r == -1 || work[ES_W_STATUS] == ES_IN_PROGRESS)
             return fail(c, "the integration diverged (the compiled step stopped part way: a division by zero; the state or inputs left the model) near t = %.4f s", carry[ES_K_T]);
@@ -410,11 +440,11 @@ static fmi2Status model_step(es_instance *c, double t, double h)
     if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
     int r = es_step_BuildingSway(c->table, t, h);
     if (r == DONE) { c->time = state[0]; return fmi2OK; }
-    if (!isfinite(in[0])) return fail(c, "ground.a = %.17g is not finite", in[0]);
-    if (!isfinite(in[1])) return fail(c, "wind.F = %.17g is not finite", in[1]);
-    if (fabs(in[0]) > 100.0) return fail(c, "ground.a = %.17g m/s2 is outside [-100, 100] m/s2 (10 g)", in[0]);
+    if (!isfinite(in[0])) return fail(c, "ground.a = %s is not finite", num(in[0]));
+    if (!isfinite(in[1])) return fail(c, "wind.F = %s is not finite", num(in[1]));
+    if (fabs(in[0]) > 100.0) return fail(c, "ground.a = %s m/s2 is outside [-100, 100] m/s2 (10 g)", num(in[0]));
     if (r == DIVERGED) return fail(c, "the building model diverged at t = %.6g s", t + h);
-    return fail(c, "the building step from t = %.17g s over h = %.17g s was refused", t, h);
+    return fail(c, "the building step from t = %s s over h = %s s was refused", num(t), num(h));
 }
 #endif
 
@@ -560,13 +590,13 @@ static fmi2Status set_value(es_instance *c, fmi2ValueReference vr, double x, cha
     if (v->causality == 'o' || v->causality == 'l') return fail(c, "%s is an %s variable: it cannot be set", v->name, v->causality == 'o' ? "output" : "local");
     if (v->causality == 'p' && (v->flags & F_FROZEN)) {
         if (x == v->start) return fmi2OK;
-        return fail(c, "%s = %.17g: this native FMU was built for %s = %.17g %s, frozen with the model's setup; rebuild with python build_fmu.py --native --set %s=%.17g (or use the pythonfmu FMU, where it can be set)", v->name, x, v->name, v->start, v->unit, v->name, x);
+        return fail(c, "%s = %s: this native FMU was built for %s = %s %s, frozen with the model's setup; rebuild with python build_fmu.py --native --set %s=%s (or use the pythonfmu FMU, where it can be set)", v->name, num(x), v->name, num(v->start), v->unit, v->name, num(x));
     }
     if (v->causality == 'p' && c->state != ST_INSTANTIATED && c->state != ST_INIT)
         return fail(c, "%s is a fixed parameter: it can be set only before the end of initialisation", v->name);
     if (!in_range(v, x)) {
-        if (!isfinite(x)) return fail(c, "%s = %.17g %s is not finite", v->name, x, v->unit);
-        return fail(c, "%s = %.17g %s is outside its range %s%g, %g%s %s", v->name, x, v->unit, (v->flags & F_LO_OPEN) ? "(" : "[", (v->flags & F_LO) ? v->lo : -INFINITY, (v->flags & F_HI) ? v->hi : INFINITY, (v->flags & F_HI_OPEN) ? ")" : "]", v->unit);
+        if (!isfinite(x)) return fail(c, "%s = %s %s is not finite", v->name, num(x), v->unit);
+        return fail(c, "%s = %s %s is outside its range %s%g, %g%s %s", v->name, num(x), v->unit, (v->flags & F_LO_OPEN) ? "(" : "[", (v->flags & F_LO) ? v->lo : -INFINITY, (v->flags & F_HI) ? v->hi : INFINITY, (v->flags & F_HI_OPEN) ? ")" : "]", v->unit);
     }
     if (type == 'I' && v->causality == 'p' && !strcmp(v->name, "direction") && x != 1.0 && x != -1.0)
         return fail(c, "direction = %g must be 1 (up) or -1 (down)", x);

@@ -1,0 +1,127 @@
+/* A co-simulation master in plain C for the native FMUs (tests/test_native_fmu.py): no Python anywhere.
+ *
+ *   native_host PLAN
+ *
+ * PLAN (text, whitespace-separated), written by the test from the FMUs' modelDescriptions:
+ *   for the building, the drive, the elevator: <binary .so> <resources folder URI> <GUID>
+ *   <steps> <h>
+ *   <drive's "parked" value reference> <0|1>
+ *   5 pairs <source vr> <elevator input vr>: building y_roof, v_roof, then drive l, v, a
+ *   <n> then n elevator output value references
+ * Initialises building and drive, starts the elevator at their outputs, takes Jacobi steps (every FMU from t
+ * with the others' outputs at t, as elevator_sway.fmu.master) and prints, per step, t and the outputs with
+ * all digits. First line: "libpython <0|1>" (whether any libpython is mapped into this process).
+ */
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include "fmi2Functions.h"
+
+typedef struct {
+    void *lib;
+    fmi2InstantiateTYPE *instantiate;
+    fmi2SetupExperimentTYPE *setup;
+    fmi2EnterInitializationModeTYPE *enter;
+    fmi2ExitInitializationModeTYPE *exit_init;
+    fmi2SetRealTYPE *set_real;
+    fmi2GetRealTYPE *get_real;
+    fmi2SetBooleanTYPE *set_boolean;
+    fmi2DoStepTYPE *do_step;
+    fmi2FreeInstanceTYPE *free_instance;
+    fmi2Component c;
+} fmu_t;
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    (void)env;
+    fprintf(stderr, "[%s %d %s] %s\n", name, (int)status, category, message);
+}
+
+static void *need(void *lib, const char *name)
+{
+    void *f = dlsym(lib, name);
+    if (!f) { fprintf(stderr, "missing %s\n", name); exit(3); }
+    return f;
+}
+
+static void load(fmu_t *f, const char *so, const char *resources, const char *guid, const char *name)
+{
+    static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    f->lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
+    if (!f->lib) { fprintf(stderr, "%s\n", dlerror()); exit(3); }
+    f->instantiate = need(f->lib, "fmi2Instantiate");
+    f->setup = need(f->lib, "fmi2SetupExperiment");
+    f->enter = need(f->lib, "fmi2EnterInitializationMode");
+    f->exit_init = need(f->lib, "fmi2ExitInitializationMode");
+    f->set_real = need(f->lib, "fmi2SetReal");
+    f->get_real = need(f->lib, "fmi2GetReal");
+    f->set_boolean = need(f->lib, "fmi2SetBoolean");
+    f->do_step = need(f->lib, "fmi2DoStep");
+    f->free_instance = need(f->lib, "fmi2FreeInstance");
+    f->c = f->instantiate(name, fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2False);
+    if (!f->c) { fprintf(stderr, "%s: instantiate failed\n", name); exit(4); }
+    if (f->setup(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) exit(4);
+}
+
+#define CHECK(x) do { if ((x) > fmi2Warning) { fprintf(stderr, "failed: %s\n", #x); return 5; } } while (0)
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) { fprintf(stderr, "usage: native_host PLAN\n"); return 2; }
+    FILE *plan = fopen(argv[1], "r");
+    if (!plan) return 2;
+    char so[3][4096], res[3][4096], guid[3][128];
+    for (int i = 0; i < 3; ++i)
+        if (fscanf(plan, "%4095s %4095s %127s", so[i], res[i], guid[i]) != 3) return 2;
+    long steps;
+    double h;
+    unsigned parked_vr, src[5], dst[5], out[256];
+    int parked, n_out;
+    if (fscanf(plan, "%ld %lf %u %d", &steps, &h, &parked_vr, &parked) != 4) return 2;
+    for (int i = 0; i < 5; ++i)
+        if (fscanf(plan, "%u %u", &src[i], &dst[i]) != 2) return 2;
+    if (fscanf(plan, "%d", &n_out) != 1 || n_out > 256) return 2;
+    for (int i = 0; i < n_out; ++i)
+        if (fscanf(plan, "%u", &out[i]) != 1) return 2;
+    fclose(plan);
+
+    fmu_t b, d, e;
+    load(&b, so[0], res[0], guid[0], "building");
+    load(&d, so[1], res[1], guid[1], "drive");
+    load(&e, so[2], res[2], guid[2], "elevator");
+    fmi2Boolean pk = parked ? fmi2True : fmi2False;
+    CHECK(d.set_boolean(d.c, &parked_vr, 1, &pk));
+    CHECK(b.enter(b.c)); CHECK(b.exit_init(b.c));
+    CHECK(d.enter(d.c)); CHECK(d.exit_init(d.c));
+    double u[5], y[256];
+    CHECK(b.get_real(b.c, src, 2, u));
+    CHECK(d.get_real(d.c, src + 2, 3, u + 2));
+    CHECK(e.set_real(e.c, dst, 5, u));
+    CHECK(e.enter(e.c)); CHECK(e.exit_init(e.c));
+
+    int has_python = 0;
+    FILE *maps = fopen("/proc/self/maps", "r");
+    char line[8192];
+    while (maps && fgets(line, sizeof line, maps))
+        if (strstr(line, "libpython")) has_python = 1;
+    if (maps) fclose(maps);
+    printf("libpython %d\n", has_python);
+
+    for (long k = 0; k < steps; ++k) {
+        double t = k * h;
+        CHECK(e.set_real(e.c, dst, 5, u));
+        CHECK(b.do_step(b.c, t, h, fmi2True));
+        CHECK(d.do_step(d.c, t, h, fmi2True));
+        CHECK(e.do_step(e.c, t, h, fmi2True));
+        CHECK(e.get_real(e.c, out, (size_t)n_out, y));
+        CHECK(b.get_real(b.c, src, 2, u));
+        CHECK(d.get_real(d.c, src + 2, 3, u + 2));
+        printf("%.17g", (k + 1) * h);
+        for (int i = 0; i < n_out; ++i) printf(" %.17g", y[i]);
+        printf("\n");
+    }
+    e.free_instance(e.c); d.free_instance(d.c); b.free_instance(b.c);
+    return 0;
+}

@@ -1,0 +1,286 @@
+"""The native FMUs (``python build_fmu.py --native``, :mod:`elevator_sway.fmu.native`): binaries without Python.
+
+Built once per session (about a minute: numba compiles the kernels afresh for the pinned CPU). Checked:
+the binaries' undefined symbols (libc and libm only), fmpy.validate_fmu, the same variables as the pythonfmu
+FMUs, a plain C master with no Python in its process, the same numbers as the pythonfmu co-simulation, bad
+input and frozen parameters refused with fmi2Error and a message, corrupt resources, FMU state, 16 instances.
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from elevator_sway.fmu.components import ELEVATOR_OUTPUTS
+from elevator_sway.fmu.master import CosimError, Cosimulation, FMUInstance
+from elevator_sway.fmu.native import ALLOWED_UNDEFINED, NATIVE_CPU, NATIVE_FMUS, build_native, undefined_symbols
+from elevator_sway.solver import COLUMNS
+
+ROOT = Path(__file__).resolve().parent.parent
+pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or sys.platform != "linux",
+                                reason="the native build needs gcc on Linux")
+
+
+@pytest.fixture(scope="session")
+def native_dir(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("native") / "fmu-native"
+    build_native(out, log=lambda *_: None)
+    return out
+
+
+def _unpack(fmu: Path, into: Path) -> Path:
+    folder = into / fmu.stem
+    with zipfile.ZipFile(fmu) as z:
+        z.extractall(folder)
+    return folder
+
+
+def _variables(fmu: Path) -> dict[str, dict]:
+    with zipfile.ZipFile(fmu) as z:
+        root = ET.fromstring(z.read("modelDescription.xml"))
+    out = {}
+    for sv in root.find("ModelVariables"):
+        typ = sv[0]
+        out[sv.get("name")] = {"vr": int(sv.get("valueReference")), "causality": sv.get("causality"),
+                               "type": typ.tag, "unit": typ.get("unit"), "min": typ.get("min"), "max": typ.get("max")}
+    return out
+
+
+def _guid(fmu: Path) -> str:
+    with zipfile.ZipFile(fmu) as z:
+        return ET.fromstring(z.read("modelDescription.xml")).get("guid")
+
+
+def test_binaries_need_libc_and_libm_only(native_dir, tmp_path):
+    for name in NATIVE_FMUS:
+        folder = _unpack(native_dir / f"{name}.fmu", tmp_path)
+        so = folder / "binaries" / "linux64" / f"{name}.so"
+        symbols = undefined_symbols(so)
+        assert symbols, "nm -u listed nothing: the check would pass vacuously"
+        assert set(symbols) <= ALLOWED_UNDEFINED, set(symbols) - ALLOWED_UNDEFINED
+        assert not [s for s in symbols if s.startswith(("Py", "_Py", "NRT_", "numba"))]
+        needed = subprocess.run(["readelf", "-d", str(so)], capture_output=True, text=True).stdout
+        libs = sorted(line.split("[")[1].rstrip("]") for line in needed.splitlines() if "(NEEDED)" in line)
+        assert set(libs) <= {"libc.so.6", "libm.so.6"}, libs
+
+
+def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
+    from fmpy.validation import validate_fmu
+
+    for name in NATIVE_FMUS:
+        path = native_dir / f"{name}.fmu"
+        assert validate_fmu(str(path)) == []
+        native, python = _variables(path), _variables(fmu_dir / f"{name}.fmu")
+        assert list(native) == list(python)
+        for var, p in python.items():
+            n = native[var]
+            assert (n["vr"], n["causality"], n["type"], n["unit"], n["min"], n["max"]) == \
+                   (p["vr"], p["causality"], p["type"], p["unit"], p["min"], p["max"]), var
+    with zipfile.ZipFile(native_dir / "ElevatorRopeCarRail.fmu") as z:
+        md = z.read("modelDescription.xml").decode()
+    assert f'cpu="{NATIVE_CPU}"' in md and '<Frozen name="k_sr" value="' in md
+    assert 'needsExecutionTool="false"' in md
+
+
+def _c_host(tmp_path: Path) -> Path:
+    from elevator_sway.fmu.shim import _fmi_headers
+
+    exe = tmp_path / "native_host"
+    subprocess.run(["gcc", "-O1", "-std=gnu99", "-Wall", "-Werror", f"-I{_fmi_headers()}", "-o", str(exe),
+                    str(ROOT / "tests" / "native_host.c"), "-ldl"], check=True)
+    return exe
+
+
+def _run_c_host(native_dir: Path, tmp_path: Path, steps: int, parked: bool) -> tuple[str, np.ndarray]:
+    exe = _c_host(tmp_path)
+    parts, names = [], ("BuildingSway", "ElevatorDrive", "ElevatorRopeCarRail")
+    for name in names:
+        folder = _unpack(native_dir / f"{name}.fmu", tmp_path)
+        parts.append(f"{folder / 'binaries' / 'linux64' / (name + '.so')} {(folder / 'resources').as_uri()} "
+                     f"{_guid(native_dir / f'{name}.fmu')}")
+    vb, vd, ve = (_variables(native_dir / f"{n}.fmu") for n in names)
+    pairs = [(vb["y_roof"], "building.y_roof"), (vb["v_roof"], "building.v_roof"), (vd["l"], "drive.l"),
+             (vd["v"], "drive.v"), (vd["a"], "drive.a")]
+    plan = "\n".join(parts) + f"\n{steps} 0.01\n{vd['parked']['vr']} {int(parked)}\n"
+    plan += " ".join(f"{s['vr']} {ve[d]['vr']}" for s, d in pairs) + "\n"
+    plan += f"{len(ELEVATOR_OUTPUTS)} " + " ".join(str(ve[n]["vr"]) for n in ELEVATOR_OUTPUTS) + "\n"
+    (tmp_path / "plan.txt").write_text(plan)
+    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}  # no PYTHONHOME, PYTHONPATH, LD_LIBRARY_PATH
+    r = subprocess.run([str(exe), str(tmp_path / "plan.txt")], capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    first, *rows = r.stdout.splitlines()
+    return first, np.array([[float(x) for x in row.split()] for row in rows])
+
+
+def test_plain_c_master_without_python_gives_the_fmpy_masters_numbers(native_dir, tmp_path):
+    first, rows = _run_c_host(native_dir, tmp_path, 300, parked=False)  # up-5's first 3 s
+    assert first == "libpython 0"
+    with Cosimulation("up-5", fmu_dir=native_dir) as c:
+        ref = c.advance(300)
+    idx = [COLUMNS.index(n) for n in ELEVATOR_OUTPUTS]
+    assert np.array_equal(rows[:, 0], ref[:, 0])
+    assert np.array_equal(rows[:, 1:], ref[:, idx])
+    assert np.abs(ref[:, COLUMNS.index("rope.y_mid")]).max() > 0  # the car moved and the rope swung
+
+
+def _relative(a: np.ndarray, b: np.ndarray) -> float:
+    scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
+    return float((np.abs(a - b).max(axis=0) / scale).max())
+
+
+def test_native_equals_the_pythonfmu_cosimulation_short(native_dir, fmu_dir):
+    """up-5's first 8 s: bit-identical on this machine; within 1e-9 relative (of each column's peak) wherever the
+    host's JIT target differs from the native build's pinned one (fastmath permits FMA and vector width to differ)."""
+    with Cosimulation("up-5", fmu_dir=native_dir) as c:
+        native = c.advance(800)
+    with Cosimulation("up-5", fmu_dir=fmu_dir) as c:
+        python = c.advance(800)
+    assert _relative(native, python) <= 1e-9
+
+
+_PINNED_RUN = """
+import sys, numpy as np
+from elevator_sway.fmu.master import Cosimulation
+with Cosimulation(sys.argv[1], fmu_dir=sys.argv[2]) as c:
+    np.save(sys.argv[3], c.advance(int(sys.argv[4])))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scenario, steps", [("stationary-bottom", 12000), ("up-5", 4600)])
+def test_native_is_bit_identical_to_the_pinned_jit_over_the_whole_run(native_dir, fmu_dir, tmp_path, scenario, steps):
+    with Cosimulation(scenario, fmu_dir=native_dir) as c:
+        native = c.advance(steps)
+    env = dict(os.environ, NUMBA_CPU_NAME=NATIVE_CPU, NUMBA_CPU_FEATURES="")
+    subprocess.run([sys.executable, "-c", _PINNED_RUN, scenario, str(fmu_dir), str(tmp_path / "p.npy"), str(steps)],
+                   env=env, check=True, timeout=900)
+    assert np.array_equal(native, np.load(tmp_path / "p.npy"))
+
+
+def _instance(native_dir: Path, name: str, label: str = "x") -> FMUInstance:
+    return FMUInstance(native_dir / f"{name}.fmu", label)
+
+
+def _refused(native_dir: Path, name: str, action, match: str) -> None:
+    """``action(instance)`` on a fresh instance must fail with fmi2Error and a message matching ``match``; the
+    instance then stays in error (as the pythonfmu FMUs) until fmi2Reset, after which it runs."""
+    inst = _instance(native_dir, name)
+    try:
+        with pytest.raises(CosimError, match=match):
+            action(inst)
+        with pytest.raises(CosimError):
+            inst.initialise(0.0)
+        inst.call("reset", inst.fmu.reset)
+        inst.initialise(0.0)
+        inst.do_step(0.0, 0.01)
+    finally:
+        inst.free()
+
+
+def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
+    from elevator_sway import Parameters
+
+    e = _instance(native_dir, "ElevatorRopeCarRail")
+    try:
+        e.set({"k_sr": Parameters().k_sr})  # the frozen value itself is accepted
+    finally:
+        e.free()
+    elevator, building, drive = "ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive"
+    _refused(native_dir, elevator, lambda e: e.set({"k_sr": 1000.0}),
+             r"k_sr = 1000: this native FMU was built for k_sr = .*rebuild with python build_fmu.py --native "
+             r"--set k_sr=1000")
+    _refused(native_dir, elevator, lambda e: e.set({"drive.v": math.nan}), r"drive.v = nan m/s is not finite")
+    _refused(native_dir, elevator, lambda e: e.set({"car.y": 1.0}), "car.y is an output variable")
+
+    def outside(e):
+        e.initialise(0.0)
+        e.set({"drive.l": 500.0})
+        e.do_step(0.0, 0.01)
+
+    _refused(native_dir, elevator, outside, r"drive.l = 500 m is outside the hoistway: the rope length must lie in "
+                                            r"\[5.4, 167.4\] m")
+
+    def gap(e):
+        e.initialise(0.0)
+        e.do_step(0.5, 0.01)
+
+    _refused(native_dir, elevator, gap, "communication point t = 0.5 s does not match the component's time 0 s")
+    _refused(native_dir, elevator, lambda e: e.initialise(0.0, {"drive.l": 100.123}),
+             "drive.l = 100.123 m at the start: this native build froze the parked equilibrium at the landings")
+    _refused(native_dir, building, lambda b: b.set({"T1": 0.1}), r"T1 = 0.1 s is outside its range \[0.2, 30\] s")
+    _refused(native_dir, building, lambda b: b.initialise(0.0, {"excitation": 2}),
+             "excitation = 2: this native build has the sine")
+    _refused(native_dir, drive, lambda d: d.set({"v_max": 3.0}), "v_max = 3: this native FMU was built for v_max = 5")
+
+
+@pytest.mark.parametrize("damage", ["missing", "truncated", "flipped"])
+def test_missing_or_corrupt_resources_fail_instantiation_with_a_message(native_dir, tmp_path, damage):
+    src = native_dir / "ElevatorRopeCarRail.fmu"
+    bad = tmp_path / "ElevatorRopeCarRail.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for info in zin.infolist():
+            data = zin.read(info.filename)
+            if info.filename == "resources/native.bin":
+                if damage == "missing":
+                    continue
+                if damage == "truncated":
+                    data = data[:len(data) // 2]
+                else:
+                    data = bytearray(data)
+                    data[len(data) // 2] ^= 1
+                    data = bytes(data)
+            zout.writestr(info, data)
+    expected = {"missing": "cannot open the frozen model", "truncated": "is corrupt",
+                "flipped": "is corrupt .its hash does not match"}[damage]
+    with pytest.raises(CosimError, match=expected):
+        FMUInstance(bad, "damaged")
+
+
+def test_state_get_set_and_serialize_continue_bit_identically(native_dir):
+    with Cosimulation("up-5", fmu_dir=native_dir) as c:
+        c.advance(100)
+        blob = c.checkpoint()
+        straight = c.advance(300)
+        c.restore(blob)
+        again = c.advance(300)
+    with Cosimulation("up-5", fmu_dir=native_dir) as c:
+        c.restore(blob)  # deserialised into fresh instances
+        fresh = c.advance(300)
+    assert np.array_equal(straight, again) and np.array_equal(straight, fresh)
+    assert not np.array_equal(straight[0], straight[-1])
+
+
+def test_sixteen_instances_interleaved_equal_one_alone(native_dir):
+    def run(n: int) -> list[np.ndarray]:
+        sims = [Cosimulation("up-5", fmu_dir=native_dir) for _ in range(n)]
+        try:
+            out = [[] for _ in range(n)]
+            for _ in range(20):
+                for i, s in enumerate(sims):
+                    out[i].append(s.advance(10))
+            return [np.concatenate(o) for o in out]
+        finally:
+            for s in sims:
+                s.close()
+
+    alone = run(1)[0]
+    many = run(16)
+    assert all(np.array_equal(alone, m) for m in many)
+
+
+def test_a_set_the_setup_refuses_fails_the_build_with_the_librarys_message(tmp_path):
+    cmd = [sys.executable, str(ROOT / "build_fmu.py"), "--out", str(tmp_path), "--native"]
+    r = subprocess.run(cmd + ["--set", "k_sr=-1"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2
+    assert "k_sr = -1.0 [N/m] is outside the allowed range [1, 1e+09]" in r.stderr
+    r = subprocess.run(cmd + ["--set", "n_landings=1.5"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 2 and "--set n_landings=1.5: not a value of type int" in r.stderr
+    assert not (tmp_path / "fmu-native").exists() or not list((tmp_path / "fmu-native").iterdir())
