@@ -1,7 +1,7 @@
 """The independent moving-car check: the library's shoe forces against a direct FE rail driven by the same car motion.
 
     nice -n 10 python benchmarks/moving_fe.py [--cases up-5 down-5] [--dt 1.25e-4] [--elements 4]
-                                              [--damping modal] [--save out.npz]
+                                              [--damping modal] [--save out.npz] [--load out.npz] [--bands]
 
 For each case it runs the library with its defaults, recording every
 0.625 ms (the default step cap, so the car motion is resolved), then drives
@@ -14,7 +14,8 @@ the RMS of its fluctuation about the window mean, the 20 Hz low-passed peak
 and the plate impulse, library against FE, and whether RMS agrees within 5 %
 and the low-passed peak within 10 %. Then the moving-load benchmark (a
 constant force over a simply supported span against the series solution) and
-the wall times.
+the wall times. ``--bands`` adds the force RMS per frequency band (0-20, 20-150, 150-400, 400-800 Hz) of the
+library, the FE rail and the library with every rail mode kept; ``--load`` reprints from saved runs.
 """
 from __future__ import annotations
 
@@ -48,6 +49,39 @@ def compare(zhai: dict[str, np.ndarray], fe: dict[str, np.ndarray]) -> list[dict
     return rows
 
 
+BANDS = ((0.0, 20.0), (20.0, 150.0), (150.0, 400.0), (400.0, 799.0))
+"""Frequency bands [Hz] of the band table (the last one ends just below the records' Nyquist frequency, 800 Hz)."""
+
+
+def band_rms(cols: dict[str, np.ndarray], shoe: str, window: tuple[float, float]) -> list[float]:
+    """RMS about the mean [N] of the interval-mean force of ``shoe`` in ``window`` [s], per band of BANDS
+    (zero-phase 4th-order Butterworth low- or band-pass), then unfiltered."""
+    from scipy.signal import butter, sosfiltfilt
+
+    t = cols["time"]
+    tm, f = 0.5 * (t[1:] + t[:-1]), np.diff(cols[f"shoe.J_{shoe}"]) / np.diff(t)
+    fs = 1.0 / float(np.median(np.diff(tm)))
+    m = (tm >= window[0]) & (tm <= window[1])
+    out = []
+    for a, b in BANDS:
+        sos = butter(4, b, fs=fs, output="sos") if a == 0 else butter(4, [a, b], btype="band", fs=fs, output="sos")
+        out.append(float(np.std(sosfiltfilt(sos, f)[m])))
+    return out + [float(np.std(f[m]))]
+
+
+def print_bands(case: str, runs: dict[str, dict[str, np.ndarray]]) -> None:
+    """Band RMS of the upper-left and lower-right forces per window, for each run of ``runs``."""
+    windows = fm.travel_windows(runs["library"]["time"], runs["library"]["drive.v"])
+    bands = "".join(f"{f'{a:g}-{b:g} Hz':>11s}" for a, b in BANDS) + f"{'all':>11s}"
+    print(f"\n{case}: RMS of the force fluctuation per frequency band [N]")
+    print(f"  {'window':13s} {'shoe':5s} {'run':22s}{bands}")
+    for w in fm.WINDOWS:
+        for s in ("UL", "LR"):
+            for name, cols in runs.items():
+                cells = "".join(f"{v:11.1f}" for v in band_rms(cols, s, windows[w]))
+                print(f"  {w:13s} {s:5s} {name:22s}{cells}")
+
+
 def print_case(case: str, rows: list[dict]) -> None:
     print(f"\n{case}: library (defaults) against the direct FE rail; difference = library / FE - 1")
     print(f"  {'window':13s} {'measure':16s}" + "".join(f"{s:>26s}" for s in SHOES))
@@ -71,19 +105,33 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--elements", type=int, default=4, help="FE beam elements per span")
     ap.add_argument("--damping", default="modal", choices=("modal", "rayleigh", "none"))
     ap.add_argument("--save", default=None, help="write both runs' columns to this .npz")
+    ap.add_argument("--load", default=None, help="reuse the library and FE runs of a file written by --save")
+    ap.add_argument("--bands", action="store_true",
+                    help="also print the force RMS per frequency band, with a library run keeping every rail mode")
     args = ap.parse_args(argv)
     params = es.Parameters(output_interval=RECORD_INTERVAL)
     values = {k: float(getattr(params, k)) for k in fm.RAIL_PARAMETERS}
     rail = fm.build_rail(values, args.elements, args.damping)
     saved, timing = {}, []
+    stored = dict(np.load(args.load)) if args.load else {}
     for case in args.cases:
-        start = time.perf_counter()
-        r = es.simulate(case, params)
-        zhai = {k: np.asarray(r[k]) for k in r.columns}
-        zhai_wall = time.perf_counter() - start
-        fe = fm.run_rail(zhai, values, dt=args.dt, rail=rail)
+        if stored:
+            zhai = {k.split("/", 2)[2]: v for k, v in stored.items() if k.startswith(f"{case}/zhai/")}
+            fe = {k.split("/", 2)[2]: v for k, v in stored.items() if k.startswith(f"{case}/fe/")}
+            zhai_wall, zhai_dt = float("nan"), float("nan")
+        else:
+            start = time.perf_counter()
+            r = es.simulate(case, params)
+            zhai = {k: np.asarray(r[k]) for k in r.columns}
+            zhai_wall, zhai_dt = time.perf_counter() - start, r.dt
+            fe = fm.run_rail(zhai, values, dt=args.dt, rail=rail)
         print_case(case, compare(zhai, fe))
-        timing.append((case, zhai_wall, float(fe["wall"]), r.dt, float(fe["dt"]), int(fe["unresolved"])))
+        if args.bands:
+            every = es.Parameters(output_interval=RECORD_INTERVAL, n_rail_modes=2 * rail.node_z.size)
+            r_all = es.simulate(case, every)
+            print_bands(case, {"library": zhai, "FE rail": fe,
+                               f"library, all {every.n_rail_modes} modes": {k: np.asarray(r_all[k]) for k in r_all.columns}})
+        timing.append((case, zhai_wall, float(fe["wall"]), zhai_dt, float(fe["dt"]), int(fe["unresolved"])))
         saved.update({f"{case}/zhai/{k}": v for k, v in zhai.items()})
         saved.update({f"{case}/fe/{k}": v for k, v in fe.items()})
     print(f"\nFE rail: {rail.n_dof} DOFs per rail ({args.elements} elements per span), {args.damping} damping")
