@@ -19,6 +19,7 @@ rope, 2 % for the forces; the ride measures and the impulse have none and are on
     nice -n 10 python benchmarks/convergence.py [--only NAME ...] [--jobs 2] [--markdown] [--json PATH]
     nice -n 10 python benchmarks/convergence.py --explain-down-5
     nice -n 10 python benchmarks/convergence.py --dt-sequence down-5
+    nice -n 10 python benchmarks/convergence.py --candidates --jobs 2
 
 Without ``--only``, all 25 named experiments. ``--markdown`` prints the table of docs/convergence.md.
 """
@@ -91,19 +92,21 @@ def refined_parameters(name: str, refinement: str, base_dt: float, params=None):
     raise ValueError(f"refinement = {refinement!r} must be one of {', '.join(REFINEMENTS)}")
 
 
-def study(name: str, params=None, duration: float | None = None) -> dict:
+def study(name: str, params=None, duration: float | None = None, measure=None) -> dict:
     """Run experiment ``name`` at ``params`` (default the defaults) and refined; returns a dict with ``values``
     (measure -> value at the defaults), ``change`` (refinement -> measure -> relative change [-]), ``dt`` [s],
-    ``wall`` (seconds of wall time of all four runs) and the numerics used."""
+    ``wall`` (seconds of wall time of all four runs) and the numerics used. ``measure``: the function of a run
+    that gives the measures (default :func:`summary`)."""
     import elevator_sway as es
 
+    measure = measure or summary
     start = time.perf_counter()
     base = es.simulate(name, params, duration=duration, progress=False)
-    ref = summary(base)
+    ref = measure(base)
     change = {}
     for refinement in REFINEMENTS:
         p = refined_parameters(name, refinement, base.dt, base.params)
-        new = summary(es.simulate(name, p, duration=duration, progress=False))
+        new = measure(es.simulate(name, p, duration=duration, progress=False))
         change[refinement] = {k: (new[k] / v - 1.0) if v else float("nan") for k, v in ref.items()}
     return {"name": name, "values": ref, "change": change, "dt": base.dt, "N": base.params.n_rope_segments,
             "modes": base.params.n_rail_modes, "wall": time.perf_counter() - start}
@@ -222,6 +225,54 @@ def print_down5(rows: list[dict]) -> None:
               + ", ".join(f"{k} {1e3 * v:.1f}" for k, v in row["drift"].items()))
 
 
+def candidates(result) -> dict[str, float]:
+    """Other measures tried as converging replacements (``--candidates``), SI units: ``rope RMS`` (RMS of the rope
+    midpoint over the run [m]); per shoe ``roller`` (the steady amplitude over the output intervals without plate
+    contact at that shoe [N]), ``MAD`` (median |F - median F| / sin 45° in the steady window: a sine's amplitude,
+    blind to rare impacts [N]) and ``lp q95`` (95th percentile of the 20 Hz low-passed force while moving [N]);
+    ``impulse moving`` (plate impulse of the four shoes while moving [N.s])."""
+    from elevator_sway import measures
+
+    drive = result.scenario.drive
+    moving = hasattr(drive, "times")
+    t = result.time
+    y = result["rope.y_mid"]
+    out = {"rope RMS": float(np.sqrt(np.mean(y**2)))}
+    a, b = measures.steady_window(result)
+    for s in measures.SHOES:
+        tm, f = measures.interval_mean_force(result, f"shoe.J_{s}")
+        m = (tm >= a) & (tm <= b)
+        free = m & (np.diff(result[f"plate.J_{s}"]) == 0)
+        out[f"F_{s} roller"] = float(np.sqrt(2.0) * np.std(f[free])) if free.sum() > 1 else float("nan")
+        out[f"F_{s} MAD"] = float(np.median(np.abs(f[m] - np.median(f[m]))) / np.sin(np.pi / 4))
+        tl, fl = measures.low_passed(result, f"shoe.J_{s}")
+        ml = (tl >= drive.t_start) & (tl <= drive.t_end) if moving else np.ones(tl.size, bool)
+        out[f"F_{s} lp q95"] = float(np.quantile(fl[ml], 0.95))
+    t0, t1 = (drive.t_start, drive.t_end) if moving else (t[0], t[-1])
+    out["impulse moving"] = sum(float(np.interp(t1, t, result[f"plate.J_{s}"]) - np.interp(t0, t, result[f"plate.J_{s}"]))
+                                for s in measures.SHOES)
+    return out
+
+
+def _study_candidates(name: str) -> dict:
+    return study(name, measure=candidates)
+
+
+def print_candidates(rows: list[dict]) -> None:
+    """Per candidate (all shoes together): how many experiments it converges in (1 % and 2 %), the median and
+    largest change, and the worst experiments."""
+    groups: dict[str, list[str]] = {}
+    for k in rows[0]["values"]:
+        groups.setdefault(k.split(" ", 1)[1] if k.startswith("F_") else k, []).append(k)
+    print(f"{'candidate':<16}{'< 1 %':>7}{'< 2 %':>7}{'median %':>10}{'max %':>8}   worst")
+    for g, keys in groups.items():
+        worst = [(r["name"], 100 * max(abs(r["change"][x][k]) for x in r["change"] for k in keys)) for r in rows]
+        worst = [(n, w if np.isfinite(w) else np.inf) for n, w in worst]
+        ws = np.array([w for _, w in worst])
+        print(f"{g:<16}{int((ws < 1).sum()):>7}{int((ws < 2).sum()):>7}{np.median(ws):>10.2f}{ws.max():>8.2f}   "
+              + ", ".join(f"{n} {w:.1f}" for n, w in sorted(worst, key=lambda x: -x[1])[:3]))
+
+
 def dt_sequence(name: str, dts=(0.0, 2e-4, 1e-4, 5e-5), modes=(138, 276)) -> list[dict]:
     """The measures of experiment ``name`` at fixed steps ``dts`` [s] (0 = automatic) for each rail mode count:
     rows of (modes, dt used [s], measures)."""
@@ -251,7 +302,20 @@ def main(argv: list[str] | None = None) -> int:
                     help="instead: why down-5's peak rope midpoint moves (plates removed, no rest, lower start)")
     ap.add_argument("--dt-sequence", metavar="NAME",
                     help="instead: the measures of NAME at dt = auto, 0.2, 0.1, 0.05 ms with 138 and 276 rail modes")
+    ap.add_argument("--candidates", action="store_true",
+                    help="instead: how well the other measures tried (rope RMS, roller-only, MAD, q95) converge")
     args = ap.parse_args(argv)
+    if args.candidates:
+        start = time.perf_counter()
+        names = args.only or experiment_names()
+        if args.jobs == 1:
+            rows = [_study_candidates(n) for n in names]
+        else:
+            with ProcessPoolExecutor(min(args.jobs, len(names))) as pool:
+                rows = list(pool.map(_study_candidates, names))
+        print_candidates(rows)
+        print(f"\n{len(rows)} experiments in {time.perf_counter() - start:.1f} s wall")
+        return 0
     if args.dt_sequence:
         keys = measure_names()
         print(f"{args.dt_sequence}\n{'modes':>6}{'dt [ms]':>9}" + "".join(f"{k:>12}" for k in keys))

@@ -122,3 +122,55 @@ def test_convergence_study_machinery():
     assert cv.spread(fake, "rope") == pytest.approx(0.011)
     fake["change"]["dt/2"]["rope"] = -0.004
     assert cv.spread(fake, "rope") == pytest.approx(0.015)
+
+
+# The measures that do not converge at the defaults (docs/convergence.md): experiment -> {group: largest change
+# measured under dt/2, 2N and 2 modes [%]}. Every group not listed converges (rope 1 %, forces 2 %).
+NOT_CONVERGED = {
+    "stationary-bottom": {"lp": 11.8},
+    "stationary-top": {"rope": 2.7, "steady": 2.6},
+    "up-5": {"lp": 33.9},
+    "down-5": {"rope": 2.8, "steady": 28.2, "lp": 49.6},
+    "table2-1-up": {"steady": 3.7, "lp": 14.4},
+    "table2-1-down": {"steady": 19.7, "lp": 59.4},
+    "table2-2-up": {"steady": 28.4, "lp": 46.7},
+    "table2-2-down": {"steady": 13.8, "lp": 49.6},
+    "table2-3-up": {"steady": 9.9, "lp": 32.2},
+    "table2-3-down": {"rope": 1.6, "steady": 15.7, "lp": 49.1},
+    "table2-4-up": {"steady": 14.7, "lp": 24.9},
+    "table2-4-down": {"rope": 2.0, "steady": 20.0, "lp": 49.5},
+    "table2-5-up": {"lp": 33.9},
+    "table2-5-down": {"rope": 2.8, "steady": 28.2, "lp": 49.6},
+    "table2-6-up": {"steady": 2.7, "lp": 24.9},
+    "table2-6-down": {"rope": 3.0, "steady": 34.6, "lp": 49.6},
+    "table2-7-up": {"lp": 24.3},
+    "table2-7-down": {"rope": 3.3, "steady": 20.7, "lp": 49.8},
+    "table2-8-up": {"steady": 6.4, "lp": 33.2},
+    "table2-8-down": {"rope": 2.1, "steady": 41.8, "lp": 49.6},
+    "table2-9-up": {"steady": 2.5, "lp": 50.1},
+    "table2-9-down": {"rope": 1.7, "steady": 26.9, "lp": 49.5},
+    "table2-10-up": {"steady": 3.2, "lp": 7.3},
+    "table2-10-down": {"steady": 18.4, "lp": 47.2},
+}
+GROUPS = {"rope": ("rope",), "steady": tuple(f"F_{s} steady" for s in measures.SHOES),
+          "lp": tuple(f"F_{s} lp" for s in measures.SHOES)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", es.experiment_names())
+def test_every_experiment_converges_or_its_spread_is_held(name):
+    """benchmarks/convergence.py on one named experiment (all 25 in turn): the peak rope midpoint within 1 %, the
+    steady force amplitude and the 20 Hz low-passed peak of every shoe within 2 % under dt/2, 2N and 2 modes; where
+    docs/convergence.md reports a measure as not converged, its largest change is held below 1.5x the measured one
+    (+1 point), so a change that makes it worse fails. These runs reorder plate impacts chaotically: a different
+    BLAS or compiler may move the unconverged values, never the converged ones beyond their tolerance."""
+    row = _benchmark().study(name)
+    tol = {"rope": 1.0, "steady": 2.0, "lp": 2.0}
+    for group, keys in GROUPS.items():
+        largest = 100 * max(abs(row["change"][r][k]) for r in row["change"] for k in keys)
+        pinned = NOT_CONVERGED.get(name, {}).get(group)
+        if pinned is None:
+            assert largest < tol[group], f"{name} {group}: changes by {largest:.2f} % (converged before)"
+        else:
+            assert largest < 1.5 * pinned + 1.0, (
+                f"{name} {group}: not converged, {largest:.2f} % (measured {pinned} %, docs/convergence.md)")
