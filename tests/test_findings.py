@@ -3,9 +3,16 @@
 No parameter is tuned: every run uses the Table 1 defaults. Where a finding
 does not follow, the test pins what the model does and the README explains
 why with numbers (section "What the model says about the paper's findings").
-Contact-force comparisons use converging measures (steady amplitude =
+Contact-force comparisons use the measures of MODEL.md §9 (steady amplitude =
 sqrt(2) x RMS of the interval-mean force, the 20 Hz low-passed force, plate
 impulse), never raw impact peaks.
+
+Travel findings and convergence (docs/convergence.md): where the car rattles
+between its plates, even those measures move under dt/2, 2N and 2 modes
+(findings.SPREAD). A finding on a measure that converges is asserted; one that
+rests on a measure that does not is asserted on the defaults, says so, and is
+checked with the refined runs: on up-5 and down-5 here, on all of Table 2 in the
+slow test at the end.
 """
 import numpy as np
 import pytest
@@ -27,6 +34,32 @@ def parked():
 @pytest.fixture(scope="module")
 def table2():
     return {(case, d): es.simulate(f"table2-{case}-{d}") for case in range(1, 11) for d in ("up", "down")}
+
+
+REFINED = ("dt/2", "2N", "2 modes")
+
+
+def _refined_params(result, refinement):
+    """The run's Parameters refined as in benchmarks/convergence.py: dt halved from the smallest automatic step
+    (held for the whole run), twice the rope segments, or twice the rail modes."""
+    p = result.params
+    return {"dt/2": p.replace(dt=result.dt / 2), "2N": p.replace(n_rope_segments=2 * p.n_rope_segments),
+            "2 modes": p.replace(n_rail_modes=2 * p.n_rail_modes)}[refinement]
+
+
+@pytest.fixture(scope="module")
+def refined5(table2):
+    """up-5 and down-5 at the defaults and under each refinement: {direction: {label: result}}."""
+    out = {}
+    for d in ("up", "down"):
+        base = table2[(5, d)]
+        out[d] = {"default": base, **{k: es.simulate(f"table2-5-{d}", _refined_params(base, k)) for k in REFINED}}
+    return out
+
+
+def _spread(values):
+    """(max - min) / first of a list of values [-]."""
+    return (max(values) - min(values)) / values[0]
 
 
 def _stages(result):
@@ -94,18 +127,43 @@ def test_early_contact_forces_are_high_because_the_car_lags_the_rails(parked):
     assert 0.7 < early / late < 1.3
 
 
-def test_contact_force_during_travel_is_set_by_position_more_than_by_stage(table2, parked):
+def test_contact_force_during_travel_is_set_by_position_more_than_by_stage(refined5, parked):
     """Paper: at 5 m/s the contact force is far larger at constant speed. Model: larger in cruise than in the
     acceleration stage going up, but largest where the car is in the upper shaft (deceleration going up,
-    acceleration going down): pinned, same cause as the top landing."""
-    up, down = table2[(5, "up")], table2[(5, "down")]
-    amp_up = [measures.steady_force_amplitude(up, "UL", w) for w in _stages(up)]
-    amp_down = [measures.steady_force_amplitude(down, "UL", w) for w in _stages(down)]
-    assert amp_up[1] > findings.STAGE_FACTOR * amp_up[0]  # cruise > acceleration near the bottom (the up run)
-    assert amp_up[2] > amp_up[1]  # but arrival in the upper shaft dominates
-    assert amp_down[0] > amp_down[1] > amp_down[2]  # down: departure from the upper shaft dominates
-    # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 442 N vs 143 N
-    assert amp_up[1] > findings.STAGE_FACTOR * measures.steady_force_amplitude(parked["bottom"], "UL")
+    acceleration going down): pinned, same cause as the top landing.
+
+    Convergence: up-5's acceleration and cruise amplitudes converge (< 2 % under dt/2, 2N, 2 modes); its
+    deceleration (arrival in the upper shaft, the plates hit) and down-5's acceleration and cruise do not
+    (findings.SPREAD: 10 % and 17 %). The orderings are asserted on all four runs, the spreads are held.
+    """
+    amp = {d: {k: [measures.steady_force_amplitude(r, "UL", w) for w in _stages(r)] for k, r in runs.items()}
+           for d, runs in refined5.items()}
+    for label in amp["up"]:
+        amp_up, amp_down = amp["up"][label], amp["down"][label]
+        assert amp_up[1] > findings.STAGE_FACTOR * amp_up[0], label  # cruise > acceleration near the bottom (up)
+        assert amp_up[2] > amp_up[1], label  # but arrival in the upper shaft dominates
+        assert amp_down[0] > amp_down[1] > amp_down[2], label  # down: departure from the upper shaft dominates
+        # and travelling beats standing at the bottom landing (the paper's 'higher than stationary'): 442 N vs 143 N
+        assert amp_up[1] > findings.STAGE_FACTOR * measures.steady_force_amplitude(parked["bottom"], "UL"), label
+    stage = {d: [_spread([amp[d][k][i] for k in amp[d]]) for i in range(3)] for d in amp}
+    assert max(stage["up"][:2]) < 0.02, stage  # converged: acceleration, cruise going up
+    # not converged: held at 1.5x the spread measured (docs/convergence.md)
+    assert stage["up"][2] < 1.5 * findings.SPREAD["stage_up"], stage
+    assert max(stage["down"]) < 1.5 * findings.SPREAD["stage_down"], stage
+
+
+def test_travel_rope_findings_outlast_the_unconverged_down_runs(table2, refined5):
+    """The rope findings compare the down runs' peak rope midpoint, which does not converge (up to
+    findings.SPREAD['rope_down'] = 3.3 % under dt/2, 2N, 2 modes; docs/convergence.md, down-5's post-arrival
+    peak). They hold by margins several times that spread; the up runs' peaks converge (< 0.02 %)."""
+    up = {c: np.abs(table2[(c, "up")]["rope.y_mid"]).max() for c in range(1, 11)}
+    down = {c: np.abs(table2[(c, "down")]["rope.y_mid"]).max() for c in range(1, 11)}
+    s = findings.SPREAD["rope_down"]
+    assert min(up[c] / down[c] for c in up) > 1 + 5 * s  # up > down: 1.21 at the least
+    assert down[1] > (1 + 5 * s) * down[10]  # down falls overall: 0.437 -> 0.346 m
+    peaks = {d: [float(np.abs(r["rope.y_mid"]).max()) for r in runs.values()] for d, runs in refined5.items()}
+    assert _spread(peaks["up"]) < 10 * findings.SPREAD["rope_up"], peaks
+    assert 0.01 < _spread(peaks["down"]) < 1.5 * s, peaks  # down-5: not converged (2.9 %), held
 
 
 def test_parametric_component_at_v_over_l_span_is_real_but_small(table2):
@@ -151,7 +209,13 @@ def test_upward_travel_shakes_the_rope_more_than_downward(table2):
 
 def test_peak_contact_force_and_plate_displacement_versus_speed(table2):
     """Paper: both grow with v_max. Model: going up they grow from 1 to 3 m/s and then level off; going down they are
-    set by the start in the upper shaft and barely depend on v_max: pinned (the position effect again)."""
+    set by the start in the upper shaft and barely depend on v_max: pinned (the position effect again).
+
+    Convergence: the plate penetration converges (within findings.SPREAD['penetration'] = 2.1 %); the 20 Hz
+    low-passed peak while moving and the plate impulse do not (up to 60 % and 45 %). The growth and the plateau
+    hold under dt/2, 2N and 2 modes; 'flat going down' (within 15 %) holds at the defaults only (1.26 at dt/2):
+    the slow test below holds both.
+    """
     f_up = np.array([_moving_peak_force(table2[(c, "up")]) for c in range(1, 11)])
     f_down = np.array([_moving_peak_force(table2[(c, "down")]) for c in range(1, 11)])
     gap_up = np.array([_moving_min_gap(table2[(c, "up")]) for c in range(1, 11)])
@@ -185,3 +249,38 @@ def test_the_report_gives_the_verdicts_these_tests_assert_and_pin(parked, table2
     assert [(f.figures, f.status) for f in found] == EXPECTED_VERDICTS
     assert all(f.reason for f in found if f.status != "PASS")
 
+
+
+@pytest.mark.slow
+def test_travel_findings_under_refinement(table2):
+    """Every Table 2 run under dt/2, 2N and 2 modes (60 runs, ~3 min): the travel findings on the converging
+    measures hold in every version; those on the low-passed peak and the impulse, which do not converge, are held
+    as measured (docs/convergence.md): the growth and plateau hold, 'flat going down' widens to 1.26, and the
+    report's Figure 18 verdict going up flips (rank correlation 0.66 at the defaults, 0.90 with 2N)."""
+    from scipy import stats
+
+    versions = {"default": {k: r for k, r in table2.items()}}
+    for label in REFINED:
+        versions[label] = {k: es.simulate(f"table2-{k[0]}-{k[1]}", _refined_params(r, label)) for k, r in table2.items()}
+    rho_up, flat, peaks = {}, {}, {}
+    for label, runs in versions.items():
+        up = np.array([np.abs(runs[(c, "up")]["rope.y_mid"]).max() for c in range(1, 11)])
+        down = np.array([np.abs(runs[(c, "down")]["rope.y_mid"]).max() for c in range(1, 11)])
+        peaks[label] = (up, down)
+        assert np.all(np.diff(up) < 0.005) and up[0] > 1.35 * up[-1], label
+        assert (up[0] - up[3]) / 3.0 > 2.0 * (up[3] - up[-1]) / 6.0, label
+        assert down[0] > down[-1] and np.polyfit(np.arange(1, 11), down, 1)[0] < 0, label
+        assert np.all(up > down), label
+        f_up = np.array([_moving_peak_force(runs[(c, "up")]) for c in range(1, 11)])
+        f_down = np.array([_moving_peak_force(runs[(c, "down")]) for c in range(1, 11)])
+        gap_up = np.array([_moving_min_gap(runs[(c, "up")]) for c in range(1, 11)])
+        impulse_up = [sum(np.diff(runs[(c, "up")][f"plate.J_{s}"]).sum() for s in measures.SHOES) for c in range(1, 11)]
+        assert f_up[2] > 3 * f_up[0] and gap_up[2] < 3 * gap_up[0] < 0, label
+        assert f_up[3:].min() > 0.6 * f_up[3:].max(), label
+        assert impulse_up[2] > 3 * impulse_up[0], label
+        flat[label] = f_down.max() / f_down.min()
+        rho_up[label] = float(stats.spearmanr(np.arange(1, 11), f_up)[0])
+    assert max(_spread([peaks[k][0][c] for k in peaks]) for c in range(10)) < 10 * findings.SPREAD["rope_up"]
+    assert max(_spread([peaks[k][1][c] for k in peaks]) for c in range(10)) < 1.5 * findings.SPREAD["rope_down"]
+    assert flat["default"] < 1.15 and max(flat.values()) < 1.4, flat  # measured 1.05 / 1.26 / 1.23 / 1.06
+    assert rho_up["default"] < 0.8 and 0.5 < min(rho_up.values()) and max(rho_up.values()) < 0.95, rho_up

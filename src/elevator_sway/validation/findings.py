@@ -14,7 +14,7 @@ if TYPE_CHECKING:
     from .external import External
 
 __all__ = ["Finding", "findings", "FINDING_FUNCTIONS", "SEP", "UNEXPECTED", "RESONANCE_FACTOR", "EARLY_LATE_FACTOR",
-           "EARLY_BEFORE", "LATE_AFTER", "STAGE_FACTOR", "early_late", "cruise_spectrum"]
+           "EARLY_BEFORE", "LATE_AFTER", "STAGE_FACTOR", "early_late", "cruise_spectrum", "SPREAD", "NOT_CONVERGED"]
 
 # The criteria, shared with tests/test_findings.py (the report checks the paper's claims with them; the tests
 # assert or pin what this model does with the same numbers).
@@ -26,6 +26,33 @@ EARLY_BEFORE, LATE_AFTER = 20.0, 60.0
 """[s]: 'early' is before EARLY_BEFORE, 'late' after LATE_AFTER (runs of 120 s)."""
 STAGE_FACTOR = 2.0
 """A contact-force amplitude 'far larger' than another: more than this many times."""
+
+# How far the travel measures move under dt/2, 2N and 2 modes (benchmarks/convergence.py, docs/convergence.md):
+# the largest relative change measured over the runs a finding uses. tests/test_findings.py asserts the findings
+# on the measures that converge and holds these spreads (the slow tests re-measure them).
+SPREAD = {
+    "rope_up": 0.0002,         # peak rope midpoint, the 10 up runs (converged)
+    "rope_down": 0.033,        # peak rope midpoint, the 10 down runs: not converged (1 %) in 7 of them
+    "penetration": 0.021,      # peak plate penetration d0 - s while moving, Table 2 (within 2.1 %)
+    "stage_up": 0.102,         # steady F_UL amplitude per stage, up-5: the deceleration (arrival in the upper shaft)
+    "stage_down": 0.173,       # steady F_UL amplitude per stage, down-5: acceleration 16.9 %, cruise 17.3 %
+    "lowpass_moving": 0.60,    # 20 Hz low-passed force peak while moving, Table 2: 7-60 %
+}
+"""Largest relative change [-] of each travel measure under dt/2, 2N and 2 modes."""
+
+NOT_CONVERGED = {
+    "stage": ("not converged (docs/convergence.md): the stage amplitudes in the upper shaft move by up to "
+              f"{100 * SPREAD['stage_up']:.0f} % (up-5, deceleration) and {100 * SPREAD['stage_down']:.0f} % "
+              "(down-5) under dt/2, 2N and 2 modes; the ordering of the stages holds in all four runs"),
+    "rope_down": ("the down runs' peak rope midpoint is not converged (docs/convergence.md): it moves by up to "
+                  f"{100 * SPREAD['rope_down']:.1f} % under dt/2, 2N and 2 modes, less than the margins here"),
+    "lowpass_moving": ("not converged (docs/convergence.md): the 20 Hz low-passed peak while moving moves by up to "
+                       f"{100 * SPREAD['lowpass_moving']:.0f} % under dt/2, 2N and 2 modes (one impact sets it)"),
+    "lowpass_up": ("the rank correlation was 0.66 / 0.73 / 0.90 / 0.71 at the defaults / dt/2 / 2N / 2 modes: "
+                   "this verdict is not robust"),
+    "lowpass_down": "the rank correlation stayed <= -0.03 at the defaults, dt/2, 2N and 2 modes: the verdict holds",
+}
+"""Notes added to the evidence of the findings that rest on a measure that does not converge."""
 
 
 @dataclass
@@ -386,7 +413,7 @@ def fig15(ctx: _Context) -> list[Finding]:
             "15", f"The contact force at constant speed is substantially greater than while accelerating or "
             f"decelerating ({name})", f"F_UL amplitude (sqrt 2 x RMS) in the cruise > {STAGE_FACTOR:g}x that of each other stage",
             f"acceleration {a3['acceleration']:.0f} N, cruise {a3['cruise']:.0f} N, deceleration "
-            f"{a3['deceleration']:.0f} N", _verdict(ok), "" if ok else
+            f"{a3['deceleration']:.0f} N; {NOT_CONVERGED['stage']}", _verdict(ok), "" if ok else
             "README findings table: the stage in the upper shaft dominates (deceleration going up, acceleration "
             "going down), for the same reason as the top landing." + SEP + upper))
     still = {k: force[k] for k in landings}
@@ -396,7 +423,7 @@ def fig15(ctx: _Context) -> list[Finding]:
         f"cruise F_UL amplitude, up and down, > {STAGE_FACTOR:g}x the largest steady amplitude parked (bottom, "
         "middle, top)",
         f"cruise up {amp['up']['cruise']:.0f} N, down {amp['down']['cruise']:.0f} N; parked "
-        f"{still['bottom']:.0f} / {still['middle']:.0f} / {still['top']:.0f} N", _verdict(ok),
+        f"{still['bottom']:.0f} / {still['middle']:.0f} / {still['top']:.0f} N; {NOT_CONVERGED['stage']}", _verdict(ok),
         "" if ok else "parked at the top landing the rollers lift off and the plates hit every cycle, and the down "
         "run's cruise passes the mid-shaft where the car follows the sway easily." + SEP + upper))
     f_param = pr.v_max / p.l_span
@@ -479,10 +506,13 @@ def figs17_19(ctx: _Context) -> list[Finding]:
     out.append(Finding("17", "Going down, it falls overall, with fluctuations",
                        "1 m/s above 10 m/s and a negative least-squares slope",
                        f"{rd[0]:.3f} -> {rd[-1]:.3f} m; slope {1e3 * fit:.1f} mm per m/s; "
-                       f"{int(np.count_nonzero(np.diff(rd) > 0))} of 9 steps rise", _verdict(ok), "" if ok else UNEXPECTED))
+                       f"{int(np.count_nonzero(np.diff(rd) > 0))} of 9 steps rise; {NOT_CONVERGED['rope_down']}",
+                       _verdict(ok), "" if ok else UNEXPECTED))
     n_up = int(np.count_nonzero(ru > rd))
     out.append(Finding("17", "Upward travel shakes the rope more than downward travel",
-                       "peak rope midpoint up > down in every Table 2 case", f"{n_up} of 10 cases", _verdict(n_up == 10),
+                       "peak rope midpoint up > down in every Table 2 case",
+                       f"{n_up} of 10 cases, up / down >= {float((ru / rd).min()):.2f}; {NOT_CONVERGED['rope_down']}",
+                       _verdict(n_up == 10),
                        "" if n_up == 10 else UNEXPECTED))
     why_speed = ("README findings table: going up they rise from 1 to 3 m/s and then level off; going down they are set "
                  "by the start in the upper shaft and do not depend on v_max (the position effect)." + SEP + upper)
@@ -498,7 +528,9 @@ def figs17_19(ctx: _Context) -> list[Finding]:
                 str(number), f"The {label} grows with v_max ({d})",
                 "Spearman rank correlation with v_max >= 0.8 and the 10 m/s value >= 1.2x the 1 m/s value",
                 f"{scale * vals[0]:.4g} -> {scale * vals[2]:.4g} -> {scale * vals[-1]:.4g} {unit} (1, 3, 10 m/s); "
-                f"rank correlation {rho:.2f}", _verdict(ok), "" if ok else why_speed))
+                f"rank correlation {rho:.2f}"
+                + (f"; {NOT_CONVERGED['lowpass_moving']}; {NOT_CONVERGED['lowpass_' + d]}" if number == 18 else ""),
+                _verdict(ok), "" if ok else why_speed))
     return out
 
 
