@@ -19,9 +19,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from elevator_sway import Parameters
 from elevator_sway.fmu.components import ELEVATOR_OUTPUTS
 from elevator_sway.fmu.master import CosimError, Cosimulation, FMUInstance
-from elevator_sway.fmu.native import ALLOWED_UNDEFINED, NATIVE_CPU, NATIVE_FMUS, build_native, undefined_symbols
+from elevator_sway.fmu.native import (
+    ALLOWED_UNDEFINED,
+    NATIVE_CPU,
+    NATIVE_FMUS,
+    build_native,
+    read_resources,
+    undefined_symbols,
+)
 from elevator_sway.solver import COLUMNS
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -88,6 +96,12 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
         md = z.read("modelDescription.xml").decode()
     assert f'cpu="{NATIVE_CPU}"' in md and '<Frozen name="k_sr" value="' in md
     assert 'needsExecutionTool="false"' in md
+    with zipfile.ZipFile(native_dir / "ElevatorRopeCarRail.fmu") as z:
+        arrays = read_resources(z.read("resources/native.bin"))
+    keys = [tuple(k) for k in arrays["dt.keys"][:, :3]]
+    assert keys == sorted(set(keys))  # the wrapper's binary search needs them sorted and unique
+    assert (arrays["dt.keys"][:, 3] > 0).all()
+    assert Parameters().rope_length_at_landing(1) in arrays["start.l"].tolist()
 
 
 def _c_host(tmp_path: Path) -> Path:
@@ -186,8 +200,6 @@ def _refused(native_dir: Path, name: str, action, match: str) -> None:
 
 
 def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
-    from elevator_sway import Parameters
-
     e = _instance(native_dir, "ElevatorRopeCarRail")
     try:
         e.set({"k_sr": Parameters().k_sr})  # the frozen value itself is accepted

@@ -339,10 +339,13 @@ def read_resources(data: bytes) -> dict[str, np.ndarray]:
 
 # ---- 4. modelDescription and the C wrapper's variable table --------------------------------------------------
 def _slave(name: str, start_values: dict | None = None):
-    sys.path.insert(0, str(_ROOT.parent.parent.parent / "fmu_src"))
+    """The pythonfmu slave class of fmu_src/<name>.py and an instance (its variables are the native FMU's)."""
     import importlib.util
 
-    path = _ROOT.parent.parent.parent / "fmu_src" / f"{name}.py"
+    fmu_src = _ROOT.parent.parent.parent / "fmu_src"
+    if str(fmu_src) not in sys.path:
+        sys.path.insert(0, str(fmu_src))
+    path = fmu_src / f"{name}.py"
     spec = importlib.util.spec_from_file_location(name, path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
@@ -556,7 +559,5 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 z.writestr("modelDescription.xml", md)
                 z.write(so, f"binaries/linux64/{name}.so")
                 z.writestr(f"resources/{RESOURCE_FILE}", write_resources(arrays))
-                z.write(_ROOT / "native.c", "sources/native.c")
-                z.write(header, f"sources/{name}.h")
             paths.append(target)
     return paths
