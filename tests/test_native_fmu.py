@@ -225,6 +225,12 @@ def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
         e.do_step(0.5, 0.01)
 
     _refused(native_dir, elevator, gap, "communication point t = 0.5 s does not match the component's time 0 s")
+    def far(e):
+        e.initialise(0.0, {"drive.v": -5.0})
+        e.do_step(0.0, 1.0)  # 5 m of rope in one step: wider than the frozen ranges
+
+    _refused(native_dir, elevator, far,
+             r"no frozen stability bound for rope lengths \[162, 167.39999999999998\] m at accelerations down to -1.5")
     _refused(native_dir, elevator, lambda e: e.initialise(0.0, {"drive.l": 100.123}),
              "drive.l = 100.123 m at the start: this native build froze the parked equilibrium at the landings")
     _refused(native_dir, building, lambda b: b.set({"T1": 0.1}), r"T1 = 0.1 s is outside its range \[0.2, 30\] s")

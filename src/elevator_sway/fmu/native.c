@@ -387,7 +387,7 @@ static fmi2Status model_step(es_instance *c, double t, double h)
             double *key = work + ES_W_KEY;
             double dt = frozen_dt(c, key);
             if (dt == 0.0)
-                return fail(c, "no frozen stability bound for rope lengths [%s, %s] m at accelerations down to %s m/s2: this native build froze the ranges a communication step covers up to 4 m of rope travel, at drive.a >= -1.5 m/s2; take smaller steps, or use the pythonfmu FMU", num(key[0]), num(key[1]), num(key[2]));
+                return fail(c, "no frozen stability bound for rope lengths [%s, %s] m at accelerations down to %s m/s2: this native build froze the ranges of rope lengths up to 4 m on the 0.5 m grid (a communication step that travels at most 3.5 m), at drive.a >= -1.5 m/s2; take smaller steps, or use the pythonfmu FMU", num(key[0]), num(key[1]), num(key[2]));
             double *table = entry_f64(c, ES_E_DT);
             int64_t cap = entry_n0(c, ES_E_DT);
             int64_t n = (int64_t)work[ES_W_N_DT];

@@ -44,8 +44,8 @@ NATIVE_FMUS = ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive")
 RESOURCE_FILE = "native.bin"
 MAGIC = b"ESNATIV1"
 MAX_SPAN_CELLS = 8
-"""Frozen stability bounds cover every range of rope lengths up to this many cells of the L_GRID grid (4 m) in
-one communication step: enough for 20 m/s at 0.2 s steps."""
+"""Frozen stability bounds cover every range of rope lengths up to this many cells of the L_GRID grid (4 m): any
+communication step that travels at most 3.5 m (17.5 m/s at 0.2 s steps)."""
 ALLOWED_UNDEFINED = frozenset({
     # libc
     "memcpy", "memset", "memmove", "malloc", "calloc", "free", "realloc", "strlen", "strcmp", "strncpy",
