@@ -1,7 +1,8 @@
 """The independent moving-car check: the library's shoe forces against a direct FE rail driven by the same car motion.
 
     nice -n 10 python benchmarks/moving_fe.py [--cases up-5 down-5] [--dt 1.25e-4] [--elements 4]
-                                              [--damping modal] [--save out.npz] [--load out.npz] [--bands]
+                                              [--damping modal] [--t-end T] [--save out.npz] [--load out.npz]
+                                              [--bands]
 
 For each case it runs the library with its defaults, recording every
 0.625 ms (the default step cap, so the car motion is resolved), then drives
@@ -15,7 +16,8 @@ and the plate impulse, library against FE, and whether RMS agrees within 5 %
 and the low-passed peak within 10 %. Then the moving-load benchmark (a
 constant force over a simply supported span against the series solution) and
 the wall times. ``--bands`` adds the force RMS per frequency band (0-20, 20-150, 150-400, 400-800 Hz) of the
-library, the FE rail and the library with every rail mode kept; ``--load`` reprints from saved runs.
+library, the FE rail, the library with every rail mode kept and the library at a quarter of its step;
+``--load`` reprints from saved runs.
 """
 from __future__ import annotations
 
@@ -37,11 +39,13 @@ RECORD_INTERVAL = 6.25e-4
 def compare(zhai: dict[str, np.ndarray], fe: dict[str, np.ndarray]) -> list[dict]:
     """Rows (window, shoe, measure, library, FE, difference %) of the two runs' window measures."""
     windows = fm.travel_windows(zhai["time"], zhai["drive.v"])
+    # a run cut short (--t-end) has windows of no length at its end: left out
+    windows = {w: (a, b) for w, (a, b) in windows.items() if b - a > 4 * RECORD_INTERVAL}
     rows = []
     for s in SHOES:
         mz = fm.window_measures(zhai["time"], zhai[f"shoe.J_{s}"], zhai[f"plate.J_{s}"], windows=windows)
         mf = fm.window_measures(fe["time"], fe[f"shoe.J_{s}"], fe[f"plate.J_{s}"], windows=windows)
-        for w in fm.WINDOWS:
+        for w in windows:
             for key in ("rms", "fluctuation_rms", "lowpass_peak", "plate_impulse"):
                 a, b = mz[w][key], mf[w][key]
                 rows.append({"window": w, "shoe": s, "measure": key, "zhai": a, "fe": b,
@@ -75,7 +79,7 @@ def print_bands(case: str, runs: dict[str, dict[str, np.ndarray]]) -> None:
     bands = "".join(f"{f'{a:g}-{b:g} Hz':>11s}" for a, b in BANDS) + f"{'all':>11s}"
     print(f"\n{case}: RMS of the force fluctuation per frequency band [N]")
     print(f"  {'window':13s} {'shoe':5s} {'run':22s}{bands}")
-    for w in fm.WINDOWS:
+    for w in [w for w in fm.WINDOWS if windows[w][1] - windows[w][0] > 4 * RECORD_INTERVAL]:
         for s in ("UL", "LR"):
             for name, cols in runs.items():
                 cells = "".join(f"{v:11.1f}" for v in band_rms(cols, s, windows[w]))
@@ -85,7 +89,7 @@ def print_bands(case: str, runs: dict[str, dict[str, np.ndarray]]) -> None:
 def print_case(case: str, rows: list[dict]) -> None:
     print(f"\n{case}: library (defaults) against the direct FE rail; difference = library / FE - 1")
     print(f"  {'window':13s} {'measure':16s}" + "".join(f"{s:>26s}" for s in SHOES))
-    for w in fm.WINDOWS:
+    for w in [w for w in fm.WINDOWS if any(r["window"] == w for r in rows)]:
         for key, unit in (("rms", "N"), ("fluctuation_rms", "N"), ("lowpass_peak", "N"), ("plate_impulse", "N s")):
             cells = ""
             for s in SHOES:
@@ -104,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dt", type=float, default=1.25e-4, help="FE Newmark step [s]")
     ap.add_argument("--elements", type=int, default=4, help="FE beam elements per span")
     ap.add_argument("--damping", default="modal", choices=("modal", "rayleigh", "none"))
+    ap.add_argument("--t-end", type=float, default=None, help="stop both runs here [s] (default: the whole case)")
     ap.add_argument("--save", default=None, help="write both runs' columns to this .npz")
     ap.add_argument("--load", default=None, help="reuse the library and FE runs of a file written by --save")
     ap.add_argument("--bands", action="store_true",
@@ -121,16 +126,19 @@ def main(argv: list[str] | None = None) -> int:
             zhai_wall, zhai_dt = float("nan"), float("nan")
         else:
             start = time.perf_counter()
-            r = es.simulate(case, params)
+            r = es.simulate(case, params, duration=args.t_end)
             zhai = {k: np.asarray(r[k]) for k in r.columns}
             zhai_wall, zhai_dt = time.perf_counter() - start, r.dt
             fe = fm.run_rail(zhai, values, dt=args.dt, rail=rail)
         print_case(case, compare(zhai, fe))
         if args.bands:
             every = es.Parameters(output_interval=RECORD_INTERVAL, n_rail_modes=2 * rail.node_z.size)
-            r_all = es.simulate(case, every)
-            print_bands(case, {"library": zhai, "FE rail": fe,
-                               f"library, all {every.n_rail_modes} modes": {k: np.asarray(r_all[k]) for k in r_all.columns}})
+            quarter = es.Parameters(output_interval=RECORD_INTERVAL, dt=RECORD_INTERVAL / 8)
+            runs = {"library": zhai, "FE rail": fe}
+            for name, extra in ((f"library, all {every.n_rail_modes} modes", every), ("library, dt 78 us", quarter)):
+                r_extra = es.simulate(case, extra, duration=args.t_end)
+                runs[name] = {k: np.asarray(r_extra[k]) for k in r_extra.columns}
+            print_bands(case, runs)
         timing.append((case, zhai_wall, float(fe["wall"]), zhai_dt, float(fe["dt"]), int(fe["unresolved"])))
         saved.update({f"{case}/zhai/{k}": v for k, v in zhai.items()})
         saved.update({f"{case}/fe/{k}": v for k, v in fe.items()})

@@ -1,4 +1,4 @@
-"""An independent finite-element model of one guide rail under two moving shoes (MODEL.md §4, §6, §7).
+"""An independent finite-element model of the guide rails under the moving shoes (MODEL.md §4, §6, §7).
 
 This module shares no code with the model it checks: it imports nothing from
 ``elevator_sway``. It reads a run only as recorded numbers (the columns
@@ -6,7 +6,7 @@ This module shares no code with the model it checks: it imports nothing from
 and the shoe columns) and the parameters only as plain values (a mapping of
 MODEL.md names to numbers), and rebuilds everything else from MODEL.md:
 
-- the rail (§6): Euler-Bernoulli beam, Hermite cubic elements, consistent
+- each rail (§6): Euler-Bernoulli beam, Hermite cubic elements, consistent
   mass, bracket springs k_b at z_j = H - (j - 1) l_span, free ends, assembled
   as ``scipy.sparse`` matrices in physical degrees of freedom (no modes);
 - damping: every mode of the discrete beam gets the ratio zeta_rail, as in the
@@ -15,7 +15,7 @@ MODEL.md names to numbers), and rebuilds everything else from MODEL.md:
   ``damping="rayleigh"`` gives a sparse alpha M + beta K instead);
 - the sway (§7): bracket j's ground end moves psi(z_j) Y(t), psi the cubic
   cantilever shape;
-- the shoes (§4): upper and lower shoe of one side, at z_1 = H - l(t) and
+- the shoes (§4): the upper and lower shoe on each rail, at z_1 = H - l(t) and
   z_2 = z_1 - h_T - h_B, moving with the recorded drive; the approach
   Delta = w(z_k) - y_k (left rail) or y_k - w(z_k) (right rail) with
   y_1 = y_c + h_T theta, y_2 = y_c - h_B theta from the recorded car motion;
@@ -25,7 +25,7 @@ MODEL.md names to numbers), and rebuilds everything else from MODEL.md:
 - time integration: implicit Newmark, average acceleration
   (gamma = 1/2, beta = 1/4), fixed step. The contact is solved implicitly
   every step: with the effective stiffness K_eff = K + 2 C / dt + 4 M / dt^2
-  factorised once, the rail's displacement is u = u* - K_eff^-1 G^T F, so the
+  inverted once, the rail's displacement is u = u* - K_eff^-1 G^T F, so the
   two shoes' approaches solve Delta + S F(Delta) = Delta* with the 2 x 2
   dynamic flexibility S = G K_eff^-1 G^T; the piecewise-linear law is solved
   exactly by trying its 3 x 3 branch pairs (:func:`solve_shoes`).
