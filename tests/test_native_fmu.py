@@ -2,7 +2,7 @@
 
 Built once per session (about a minute: numba compiles the kernels afresh for the pinned CPU). Checked:
 the binaries' undefined symbols (libc and libm only), fmpy.validate_fmu, the same variables as the pythonfmu
-FMUs, a plain C master with no Python in its process, the same numbers as the pythonfmu co-simulation, bad
+FMUs, a plain C master with no Python in its process, Ecos with no Python, the same numbers as the pythonfmu co-simulation, bad
 input and frozen parameters refused with fmi2Error and a message, corrupt resources, FMU state, 16 instances.
 """
 from __future__ import annotations
@@ -302,3 +302,35 @@ def test_a_set_the_setup_refuses_fails_the_build_with_the_librarys_message(tmp_p
     r = subprocess.run(cmd + ["--set", "n_landings=1.5"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 2 and "--set n_landings=1.5: not a value of type int" in r.stderr
     assert not (tmp_path / "fmu-native").exists() or not list((tmp_path / "fmu-native").iterdir())
+
+
+@pytest.mark.parametrize("scenario", ["stationary-bottom", "up-5"])
+def test_ecos_without_python_runs_the_native_ssp_like_the_fmpy_master(native_dir, tmp_path, scenario):
+    """Ecos (no libpython) in an environment of PATH alone, on an SSP of the native FMUs (for up-5 the SSP's FMU
+    copies carry their own start values and GUID): its CSV equals the fmpy master to the 6 decimals it writes."""
+    pytest.importorskip("ecospy")
+    from elevator_sway.fmu.ecos import _csv_config, ecos_executable
+    from elevator_sway.fmu.ssp import write_ssp
+
+    fmus = {n: native_dir / f"{n}.fmu" for n in NATIVE_FMUS}
+    ssp = write_ssp(tmp_path / f"{scenario}.ssp", fmus, scenario)
+    columns = [("elevator", c) for c in COLUMNS[1:]]
+    (tmp_path / "csv.xml").write_text(_csv_config(columns))
+    cmd = [str(ecos_executable()), "simulate", "--path", str(ssp), "--stepSize", "0.01", "--stopTime", "3.005",
+           "--csvConfig", str(tmp_path / "csv.xml"), "-l", "debug", "--debugLogging"]
+    r = subprocess.run(cmd, cwd=tmp_path, env={"PATH": "/usr/bin:/bin", "TMPDIR": str(tmp_path)},
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "fmi2Error" not in r.stdout + r.stderr, (r.stdout + r.stderr)[-2000:]
+    with open(tmp_path / f"{scenario}.csv") as f:
+        head = [h.strip() for h in f.readline().split(",")]
+        data = np.loadtxt(f, delimiter=",")
+    with Cosimulation(scenario, fmu_dir=native_dir) as c:
+        ref = c.advance(300)
+    compared = 0
+    for j, h in enumerate(head):
+        name = h.removeprefix("elevator::").split("[")[0]
+        if h.startswith("elevator::") and name in COLUMNS:
+            assert np.abs(data[1:301, j] - ref[:, COLUMNS.index(name)]).max() <= 5.01e-7, name
+            compared += 1
+    assert compared == len(COLUMNS) - 1
+    assert np.abs(ref[:, COLUMNS.index("rope.y_mid")]).max() > 1e-4  # the rope swung

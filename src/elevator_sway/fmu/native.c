@@ -83,6 +83,8 @@ typedef struct {
     int failed;
     double time;
     double values[N_VARIABLES]; /* parameters and locals (and the start values of bound variables) */
+    double starts[N_VARIABLES]; /* the start values: the modelDescription's, or resources/start_values.json's */
+    int has_start_values;
     es_resources res;
     int n_entries;
     int64_t *table;
@@ -289,12 +291,62 @@ static int build_table(es_instance *c)
     return 1;
 }
 
+/* resources/start_values.json, the start values of an SSP's copy of this FMU (elevator_sway.fmu.ssp
+ * with_start_values): a flat JSON object {"name": number | true | false, ...}. 1 if read (or absent), 0 and a
+ * logged message if it cannot be used (malformed, an unknown name, a frozen parameter at another value). */
+static int read_start_values(es_instance *c, const char *location)
+{
+    for (int i = 0; i < N_VARIABLES; ++i) c->starts[i] = VARIABLES[i].start;
+    char path[4096];
+    const char *loc = location ? location : "";
+    if (!strncmp(loc, "file://", 7)) loc += 7;
+    if (!strncmp(loc, "localhost/", 10)) loc += 9;
+    snprintf(path, sizeof path, "%s%s" "start_values.json", loc, (*loc && loc[strlen(loc) - 1] == '/') ? "" : "/");
+    FILE *f = fopen(path, "rb");
+    if (!f) return 1;
+    char text[65536];
+    size_t n = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[n] = 0;
+    c->has_start_values = 1;
+    char *p = strchr(text, '{');
+    if (!p) goto bad;
+    for (;;) {
+        char *q = strchr(p, '"');
+        if (!q) break;
+        char *end = strchr(q + 1, '"');
+        if (!end) goto bad;
+        *end = 0;
+        const es_variable *v = find_name(q + 1);
+        if (!v) { logf_(c, fmi2Error, "logStatusError", "%s: %s names no variable %s", NAME, path, q + 1); return 0; }
+        char *colon = strchr(end + 1, ':');
+        if (!colon) goto bad;
+        char *val = colon + 1;
+        while (*val == ' ' || *val == '\n' || *val == '\t' || *val == '\r') ++val;
+        double x;
+        char *after;
+        if (!strncmp(val, "true", 4)) { x = 1.0; after = val + 4; }
+        else if (!strncmp(val, "false", 5)) { x = 0.0; after = val + 5; }
+        else { x = strtod(val, &after); if (after == val) goto bad; }
+        if ((v->flags & F_FROZEN) && x != v->start) {
+            logf_(c, fmi2Error, "logStatusError", "%s = %s in %s: this native FMU was built for %s = %s %s, frozen with the model's setup; rebuild with python build_fmu.py --native --set %s=%s", v->name, num(x), path, v->name, num(v->start), v->unit, v->name, num(x));
+            return 0;
+        }
+        c->starts[var_slot(v)] = x;
+        p = after;
+    }
+    return 1;
+bad:
+    logf_(c, fmi2Error, "logStatusError", "%s: %s is not a flat JSON object of start values", NAME, path);
+    return 0;
+}
+
 static void set_defaults(es_instance *c)
 {
     memcpy(c->mutable_block, c->initial_block, c->mutable_size);
     for (int i = 0; i < N_VARIABLES; ++i) {
-        c->values[i] = VARIABLES[i].start;
-        if (VARIABLES[i].entry >= 0 && VARIABLES[i].causality == 'i') entry_f64(c, VARIABLES[i].entry)[VARIABLES[i].index] = VARIABLES[i].start;
+        c->values[i] = c->starts[i];
+        if (VARIABLES[i].entry >= 0 && VARIABLES[i].causality == 'i') entry_f64(c, VARIABLES[i].entry)[VARIABLES[i].index] = c->starts[i];
     }
     c->time = 0.0;
     c->failed = 0;
@@ -510,7 +562,12 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         free_instance(c);
         return NULL;
     }
-    if (fmuGUID && strcmp(fmuGUID, MODEL_GUID)) {
+    if (!read_start_values(c, fmuResourceLocation)) {
+        free_instance(c);
+        return NULL;
+    }
+    /* an SSP's copy with other start values has a GUID of its own (and its start_values.json) */
+    if (fmuGUID && strcmp(fmuGUID, MODEL_GUID) && !c->has_start_values) {
         logf_(c, fmi2Error, "logStatusError", "%s: GUID %s does not match this binary's %s", NAME, fmuGUID, MODEL_GUID);
         free_instance(c);
         return NULL;

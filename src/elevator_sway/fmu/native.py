@@ -51,7 +51,8 @@ ALLOWED_UNDEFINED = frozenset({
     "memcpy", "memset", "memmove", "malloc", "calloc", "free", "realloc", "strlen", "strcmp", "strncpy",
     "snprintf", "vsnprintf", "fopen", "fclose", "fread", "fseek", "ftell", "__stack_chk_fail", "__cxa_finalize",
     "__memcpy_chk", "__memset_chk", "__snprintf_chk", "__vsnprintf_chk", "__strncpy_chk", "stat",
-    "fgetc", "strdup", "strncmp", "strtod", "abort", "_ITM_registerTMCloneTable", "_ITM_deregisterTMCloneTable", "__gmon_start__",
+    "fgetc", "strdup", "strncmp", "strchr", "strtod", "abort",
+    "_ITM_registerTMCloneTable", "_ITM_deregisterTMCloneTable", "__gmon_start__",
     # libm
     "sin", "cos", "sincos", "exp", "log", "log10", "sqrt", "floor", "ceil", "pow", "expm1", "fmod", "fmax", "fmin",
 })
