@@ -17,6 +17,7 @@ A measure converges where no refinement moves it by more than its tolerance (:da
 rope, 2 % for the forces; the ride measures and the impulse have none and are only shown).
 
     nice -n 10 python benchmarks/convergence.py [--only NAME ...] [--jobs 2] [--markdown] [--json PATH]
+                                                [--set dt_cap=1e-4 n_rail_modes=275]
     nice -n 10 python benchmarks/convergence.py --explain-down-5
     nice -n 10 python benchmarks/convergence.py --dt-sequence down-5
     nice -n 10 python benchmarks/convergence.py --candidates --jobs 2
@@ -298,6 +299,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--jobs", type=int, default=1, help="experiments run in parallel processes (default 1)")
     ap.add_argument("--markdown", action="store_true", help="print the table as markdown (docs/convergence.md)")
     ap.add_argument("--json", metavar="PATH", help="also write the rows to this JSON file")
+    ap.add_argument("--set", nargs="+", metavar="NAME=VALUE", default=[],
+                    help="other base numerics (e.g. dt_cap=1e-4 n_rail_modes=275); the refinements start from them")
     ap.add_argument("--explain-down-5", action="store_true",
                     help="instead: why down-5's peak rope midpoint moves (plates removed, no rest, lower start)")
     ap.add_argument("--dt-sequence", metavar="NAME",
@@ -333,12 +336,30 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"unknown experiment(s) {unknown}; known: {', '.join(experiment_names())}")
     if args.jobs < 1:
         ap.error(f"--jobs = {args.jobs} must be >= 1")
+    import functools
+
+    from elevator_sway.parameters import ParameterError, Parameters
+
+    changes = {}
+    for item in args.set:
+        key, sep, text = item.partition("=")
+        if not sep or key not in Parameters.names():
+            ap.error(f"--set {item!r}: expected NAME=VALUE with NAME a parameter")
+        try:
+            changes[key] = Parameters.parse_value(key, text)
+        except (ParameterError, ValueError) as exc:
+            ap.error(f"--set {item!r}: {exc}")
+    try:
+        base_params = Parameters(**changes)
+    except ParameterError as exc:
+        ap.error(f"--set: {exc}")
+    run = functools.partial(study, params=base_params) if changes else study
     start = time.perf_counter()
     if args.jobs == 1:
-        rows = [study(n) for n in names]
+        rows = [run(n) for n in names]
     else:
         with ProcessPoolExecutor(min(args.jobs, len(names))) as pool:
-            rows = list(pool.map(study, names))
+            rows = list(pool.map(run, names))
     wall = time.perf_counter() - start
     if args.json:
         import json

@@ -124,6 +124,16 @@ def test_convergence_study_machinery():
     assert cv.spread(fake, "rope") == pytest.approx(0.015)
 
 
+@pytest.mark.parametrize("argv", [["--only", "no-such-experiment"], ["--set", "no_such_parameter=1"],
+                                  ["--set", "dt_cap=-1"], ["--jobs", "0"]])
+def test_convergence_benchmark_refuses_bad_arguments(argv, capsys):
+    """An unknown experiment or parameter, a value out of range, no jobs: a usage error naming it, nothing run."""
+    with pytest.raises(SystemExit) as exc:
+        _benchmark().main(argv)
+    assert exc.value.code == 2
+    assert argv[1].split("=")[0] in capsys.readouterr().err
+
+
 # The measures that do not converge at the defaults (docs/convergence.md): experiment -> {group: largest change
 # measured under dt/2, 2N and 2 modes [%]}. Every group not listed converges (rope 1 %, forces 2 %).
 NOT_CONVERGED = {

@@ -160,7 +160,7 @@ def test_travel_rope_findings_outlast_the_unconverged_down_runs(table2, refined5
     down = {c: np.abs(table2[(c, "down")]["rope.y_mid"]).max() for c in range(1, 11)}
     s = findings.SPREAD["rope_down"]
     assert min(up[c] / down[c] for c in up) > 1 + 5 * s  # up > down: 1.21 at the least
-    assert down[1] > (1 + 5 * s) * down[10]  # down falls overall: 0.437 -> 0.346 m
+    assert down[1] > (1 + 5 * s) * down[10]  # down falls overall: 0.437 -> 0.350 m
     peaks = {d: [float(np.abs(r["rope.y_mid"]).max()) for r in runs.values()] for d, runs in refined5.items()}
     assert _spread(peaks["up"]) < 10 * findings.SPREAD["rope_up"], peaks
     assert 0.01 < _spread(peaks["down"]) < 1.5 * s, peaks  # down-5: not converged (2.9 %), held
