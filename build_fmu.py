@@ -28,7 +28,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent
 FMU_SRC = ROOT / "fmu_src"
-FMUS = ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive")
+FMUS = ("ElevatorRopeCarRail", "BuildingSway", "ElevatorDrive", "SwayOperation")
 
 
 def _slave_class(name: str):

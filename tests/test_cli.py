@@ -26,6 +26,7 @@ CONTRACT_COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"] + [f
                     + [f"plate.P_{s}" for s in SHOES] + [f"plate.gap_{s}" for s in SHOES] + ["drive.l", "drive.v"])
 ALL_EXPERIMENTS = (["stationary-bottom", "stationary-middle", "stationary-top", "up-5", "down-5"]
                    + [f"table2-{c}-{d}" for c in range(1, 11) for d in ("up", "down")])
+QUAKE_EXPERIMENTS = ["quake-down-5", "quake-down-5-operated"]  # issue 17, after the contract's 25
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
@@ -238,11 +239,12 @@ def test_run_help_lists_all_25_experiments():
 
 
 def test_experiments_command_lists_every_experiment():
-    """``elevator-sway experiments`` prints one line per experiment, the 25 of the contract and nothing else."""
+    """``elevator-sway experiments`` prints one line per experiment: the 25 of the contract, in their order, then
+    the quake experiments of issue 17, and nothing else."""
     rc, out, _ = run_main(["experiments"])
     assert rc == 0
     names = [line.split()[0] for line in out.splitlines() if line.strip()]
-    assert names == ALL_EXPERIMENTS
+    assert names == ALL_EXPERIMENTS + QUAKE_EXPERIMENTS
     assert names == es.experiment_names()
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from elevator_sway.experiments import experiment_names
+from elevator_sway.experiments import EXPERIMENTS, experiment_names
 from elevator_sway.fmu.master import CosimError, FMUInstance, cosimulate
 from elevator_sway.fmu.ssp import NS, SSP_RULE, SSPError, experiment_parameters, read_parameter_set
 from elevator_sway.parameters import Parameters
@@ -62,7 +62,9 @@ def test_an_ssp_holds_one_experiment_in_every_reading(built, name):
             shipped = zipfile.ZipFile(io.BytesIO(fmu)).namelist()
             assert ("resources/start_values.json" in shipped) == any(base[k] != v for k, v in values.items())
             assert exp != "stationary-bottom" or "resources/start_values.json" not in shipped
-    assert sorted(p.stem for p in (built / "ssp").glob("*.ssp")) == sorted(experiment_names() + ["ElevatorInBuilding"])
+    with_fmus = [n for n in experiment_names() if EXPERIMENTS[n].has_fmu_equivalent]  # (not the quake ones)
+    assert len(with_fmus) == 25
+    assert sorted(p.stem for p in (built / "ssp").glob("*.ssp")) == sorted(with_fmus + ["ElevatorInBuilding"])
 
 
 def test_the_bare_fmus_are_the_default_experiment(fmu_dir):

@@ -332,9 +332,17 @@ class ModalSway:
         m = self.motion(t)
         return m[:, 0].reshape(shape), m[:, 1].reshape(shape)
 
-    def acceleration(self, t) -> np.ndarray:
-        """Roof acceleration relative to the ground q'' [m/s2] at times ``t`` [s]."""
-        return self.motion(t)[:, 2].reshape(np.shape(t))
+    def acceleration(self, t, left: bool = False) -> np.ndarray:
+        """Roof acceleration relative to the ground q'' [m/s2] at times ``t`` [s]; at a sample time it jumps with
+        the forcing: ``left=True`` gives the value just before the sample (the forcing of the interval that
+        ends there), which the BuildingSway FMU reports as a_roof at the end of a communication step."""
+        m = self.motion(t)
+        if not left:
+            return m[:, 2].reshape(np.shape(t))
+        k = np.searchsorted(self.t, np.atleast_1d(np.asarray(t, dtype=float)).ravel(), side="left") - 1
+        f = np.where(k >= 0, self.forcing[np.clip(k, 0, None)], 0.0)
+        a = [modal_acceleration(self.omega, self.zeta, q, v, fk) for (q, v), fk in zip(m[:, :2].tolist(), f.tolist())]
+        return np.array(a).reshape(np.shape(t))
 
     def __repr__(self) -> str:
         return (f"ModalSway({self.t.size} samples, T1={2 * math.pi / self.omega:g}, zeta={self.zeta}, "

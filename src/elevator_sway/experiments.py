@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -27,7 +28,8 @@ from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
 __all__ = ["Sway", "Drive", "Actuator", "Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment",
-           "experiment_names", "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
+           "experiment_names", "quake_ground_motion", "QUAKE_OPERATION", "QUAKE_RECORD",
+           "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
            "tabulated_sway_from_csv"]
 
 
@@ -282,6 +284,9 @@ class ExperimentSettings:
     l_total: float = 150.0        # travel [m]
     direction: str = "up"         # "up" or "down"
     t_rest: float = 5.0           # at rest before and after the run [s]
+    seed: int = 17                # quake experiments: seed of the synthetic ground motion
+    pga: float = 0.2              # quake experiments: its peak ground acceleration [m/s2]
+    ground_csv: str = ""          # quake experiments: a ground record (.AT2 or CSV in m/s2) instead
 
 
 SETTING_NAMES = [f.name for f in fields(ExperimentSettings)]
@@ -295,6 +300,10 @@ SETTING_INFO: dict[str, tuple[str, str, str]] = {
     "l_total": ("m", "(0, hoistway]", "run: travel from the bottom landing's rope length"),
     "direction": ("", "up or down", "run: direction of travel"),
     "t_rest": ("s", "[0, inf)", "run: parked before and after the travel"),
+    "seed": ("1", "integer >= 0", "quake: seed of the synthetic long-period ground motion (KT-CP, T_g = T1)"),
+    "pga": ("m/s2", "(0, 20]", "quake: peak ground acceleration of the synthetic motion"),
+    "ground_csv": ("", "a file", "quake: ground acceleration record (.AT2, or CSV in m/s2) instead of the "
+                   "synthetic motion"),
 }
 """Per scenario setting: (unit, allowed range, description); the defaults are each experiment's own."""
 
@@ -341,6 +350,63 @@ def _run(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
 
 _PARKED_SETTINGS = ("landing", "duration")
 _RUN_SETTINGS = ("v_max", "a_max", "t_total", "l_total", "direction", "t_rest", "duration")
+_QUAKE_SETTINGS = _RUN_SETTINGS + ("seed", "pga", "ground_csv")
+
+QUAKE_RECORD = 180.0
+"""Length of the quake experiments' synthetic ground motion [s] (fixed: a shorter run sees its beginning)."""
+QUAKE_OPERATION = dict(sensor="displacement", trip_level=0.1, hold_time=2.0, reset_level=0.05, reset_time=30.0)
+"""The sway-control operation of the operated quake experiments: roof displacement over 0.1 m for 2 s trips it,
+below 0.05 m for 30 s resets it (the peak-hold window is T1)."""
+QUAKE_STEP = 0.01
+"""Communication step [s] at which the operated experiments step the operation and the drive (as the FMUs)."""
+
+
+def quake_ground_motion(params: Parameters, s: ExperimentSettings):
+    """The quake experiments' ground motion: the record ``s.ground_csv`` (read by suffix, baseline-corrected), or
+    the seeded synthetic long-period motion: KT-CP filtered noise with the site period T_g = params.T1 (the
+    building's resonance, the worst case), zeta_g = 0.4, Saragoni-Hart envelope over QUAKE_RECORD, peak
+    ``s.pga`` [m/s2], 0.01 s step. Returns a :class:`~elevator_sway.ground_motion.GroundMotion`."""
+    from .ground_motion import read_ground_motion, synthetic_ground_motion
+
+    if s.ground_csv:
+        return read_ground_motion(s.ground_csv, baseline_correct=True)
+    if not (math.isfinite(s.pga) and 0 < s.pga <= 20):
+        raise ParameterError(f"pga = {s.pga!r} must lie in (0, 20] m/s2")
+    return synthetic_ground_motion(QUAKE_RECORD, 0.01, T_g=params.T1, seed=s.seed, pga=s.pga)
+
+
+def _quake(params: Parameters, s: ExperimentSettings, name: str, operated: bool) -> Scenario:
+    from .building import ModalSway
+
+    scenario = _run(params, s, name)
+    drive = scenario.drive
+    if math.isnan(s.duration):
+        scenario.duration = QUAKE_RECORD
+    rec = quake_ground_motion(params, s)
+    scenario.sway = ModalSway.from_parameters(params, rec)
+    what = f"ground motion {Path(s.ground_csv).name}" if s.ground_csv else f"synthetic ground motion seed {s.seed}"
+    scenario.description = (f"{scenario.description}; modal building T1 = {params.T1:g} s under {what}, PGA "
+                            f"{rec.pga:.3g} m/s2")
+    if operated:
+        from .fmu.components import DriveComponent
+        from .operation import OperatedDrive, SwayOperation, safe_landings
+
+        operation = SwayOperation(params, safe_landings(params), **QUAKE_OPERATION)
+        component = DriveComponent(drive.l_start, drive.l_total, drive.t_total, drive.v_max, drive.a_max,
+                                   drive.direction, drive.t_start)
+        scenario.drive = OperatedDrive(component, operation, scenario.sway, scenario.duration, QUAKE_STEP)
+        scenario.description += (f"; sway-control operation (trip at {QUAKE_OPERATION['trip_level']:g} m roof "
+                                 f"sway for {QUAKE_OPERATION['hold_time']:g} s, safe landings "
+                                 f"{operation.safe[0]}-{operation.safe[-1]})")
+    return scenario
+
+
+def _quake_plain(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
+    return _quake(params, s, name, False)
+
+
+def _quake_operated(params: Parameters, s: ExperimentSettings, name: str) -> Scenario:
+    return _quake(params, s, name, True)
 
 
 @dataclass(frozen=True)
@@ -352,7 +418,14 @@ class _Experiment:
     @property
     def uses(self) -> tuple[str, ...]:
         """Scenario settings this experiment reads."""
+        if self.build in (_quake_plain, _quake_operated):
+            return _QUAKE_SETTINGS
         return _PARKED_SETTINGS if self.build is _parked else _RUN_SETTINGS
+
+    @property
+    def has_fmu_equivalent(self) -> bool:
+        """Whether the three FMUs of the default SSP can run it (the sine and a run; not a ground record)."""
+        return self.build in (_parked, _run)
 
 
 def _table2(case: int, direction: str) -> _Experiment:
@@ -371,6 +444,11 @@ EXPERIMENTS: dict[str, _Experiment] = {
 for _case in TABLE2:
     for _d in ("up", "down"):
         EXPERIMENTS[f"table2-{_case}-{_d}"] = _table2(_case, _d)
+_QUAKE_RUN = ExperimentSettings(v_max=5.0, a_max=1.0, t_total=36.0, direction="down")
+EXPERIMENTS["quake-down-5"] = _Experiment(
+    _quake_plain, _QUAKE_RUN, "long-period ground motion (T_g = T1), Table 2 case 5 down run, no operation, 180 s")
+EXPERIMENTS["quake-down-5-operated"] = _Experiment(
+    _quake_operated, _QUAKE_RUN, "the same with the sway-control operation parking the car at a safe landing")
 
 
 def experiment_names() -> list[str]:
@@ -416,8 +494,16 @@ def experiment(name: str, params: Parameters | None = None, **settings: Any) -> 
                              f"{', '.join(exp.uses)}")
     conv = {}
     for k, v in settings.items():
-        if k == "direction":
+        if k in ("direction", "ground_csv"):
             conv[k] = str(v)
+        elif k == "seed":
+            try:
+                number = float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"seed = {v!r} must be an integer >= 0") from None
+            if not (number.is_integer() and number >= 0):
+                raise ParameterError(f"seed = {v!r} must be an integer >= 0")
+            conv[k] = int(number)
         elif k == "landing":
             try:
                 number = float(v)

@@ -85,8 +85,12 @@ def code_version() -> str:
 
 
 def case_key(case: dict, version: str) -> str:
-    """Cache key of a case."""
-    return hashlib.sha256(json.dumps([case, version], sort_keys=True, default=str).encode()).hexdigest()[:32]
+    """Cache key of a case; a ground-motion file (``ground_csv``) counts by its content, not only its name."""
+    keyed = dict(case)
+    path = case.get("ground_csv")
+    if path and os.path.isfile(str(path)):
+        keyed["ground_csv_sha256"] = hashlib.sha256(Path(str(path)).read_bytes()).hexdigest()
+    return hashlib.sha256(json.dumps([keyed, version], sort_keys=True, default=str).encode()).hexdigest()[:32]
 
 
 def case_measures(result) -> dict[str, float]:
@@ -105,6 +109,13 @@ def case_measures(result) -> dict[str, float]:
     drive = result.scenario.drive
     window = measures.steady_window(result) if hasattr(drive, "times") else None
     out.update(ride.ride_measures(result.time, result["car.a_y"], window))
+    if "rope.y_max" in result.columns:  # the rope along its length against the clearance (issue 17)
+        c = measures.clearance_measures(result)
+        out.update({"rope_y_max_peak": c["rope.y_max"], "rope_x_at_max": c["rope.x_at_max"],
+                    "clearance": c["clearance"], "clearance_exceedances": c["rope.exceedances"],
+                    "clearance_exceed_time": c["rope.exceed_time"],
+                    "clearance_first_exceedance": c["rope.first_exceedance"]})
+    out.update(trip_measures(drive))
     if hasattr(drive, "times"):  # a run: the same peaks while the car moves (without the parked start and end)
         t = result.time
         moving = (t >= drive.t_start) & (t <= drive.t_end)
@@ -113,6 +124,26 @@ def case_measures(result) -> dict[str, float]:
             out[f"F_{s}_lowpass_peak_moving"] = float(f[(tl >= drive.t_start) & (tl <= drive.t_end)].max())
             out[f"gap_{s}_min_moving"] = float(result[f"plate.gap_{s}"][moving].min())
     return out
+
+
+def trip_measures(drive) -> dict[str, float]:
+    """The sway-control operation's measures of an operated run (a drive with the operation's ``log``, e.g.
+    :class:`elevator_sway.operation.OperatedDrive`): ``trips``, ``trip_time`` [s] (the first; nan if none),
+    ``trip_landing`` (the landing it sent the car to; 0 if none), ``reset_time`` [s] (the first reset after it;
+    nan if none). Empty for a drive without an operation."""
+    log = getattr(drive, "log", None)
+    if log is None:
+        return {}
+    from .operation import SwayOperation
+
+    col = {name: i for i, name in enumerate(SwayOperation.OUTPUTS)}
+    tripped = log[:, col["tripped"]] > 0
+    first = int(np.argmax(tripped)) if tripped.any() else -1
+    resets = np.flatnonzero(np.diff(tripped.astype(int)) < 0) + 1
+    return {"trips": float(log[-1, col["trips"]]),
+            "trip_time": float(drive.t[first]) if first >= 0 else float("nan"),
+            "trip_landing": float(log[first, col["command.landing"]]) if first >= 0 else 0.0,
+            "reset_time": float(drive.t[resets[0]]) if resets.size else float("nan")}
 
 
 def warm_up() -> None:
@@ -129,6 +160,8 @@ def _expected_cost(case: dict) -> float:
     try:
         settings = {k: v for k, v in case.items() if k in ("duration", "t_total", "t_rest", "v_max", "a_max",
                                                             "l_total", "direction", "landing")}
+        if str(case.get("experiment", "")).startswith("quake"):  # (not built here: its operation is slow)
+            return float(settings.get("duration", 180.0))
         return float(experiment(case["experiment"], **settings).duration)
     except Exception:  # noqa: BLE001 - a broken case fails later, with its message
         return 0.0

@@ -22,7 +22,7 @@ from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, oscillator_propa
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
-from ..profile import PROFILE_TABLE_SIZE, Profile
+from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, Profile
 from ..slots import indices
 from ..solver import (
     COLUMNS,
@@ -444,12 +444,18 @@ class BuildingComponent:
 
 
 class DriveComponent:
-    """The seven-stage run (MODEL.md §8): outputs l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time.
+    """The seven-stage run (MODEL.md §8): outputs l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time, and
+    l_stop [m], the rope length at which the car will next be at rest.
 
     Parameters as :class:`elevator_sway.profile.Profile` (``direction`` "up" or "down"; the car stands at
     ``l_start`` until ``t_start`` and at the end of the run after it); ``parked``: the car stands at ``l_start``.
     A drive knows no building: the rope length must stay > 0, and the elevator refuses a length outside its own
     hoistway when it gets one.
+
+    Its input ``command.l`` (:meth:`step`'s ``command``) is a target rope length [m] from the sway-control
+    operation (:class:`elevator_sway.operation.SwayOperation`), 0 for none. The drive acts on a new command at
+    the first step at which the car stands still (a run in progress finishes; a run not yet started is
+    cancelled) with a run of its own (:meth:`plan`); :attr:`history` lists every run it has followed.
     """
 
     def __init__(self, l_start: float = 167.4, l_total: float = 150.0, t_total: float = 36.0, v_max: float = 5.0,
@@ -460,18 +466,26 @@ class DriveComponent:
         if min(self.profile.l_start, self.profile.l_end) <= 0.0:
             raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
                                  f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
+        for name, value, hi in (("v_max", v_max, 20.0), ("a_max", a_max, A_MAX_LIMIT)):
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= hi):
+                raise ParameterError(f"{name} = {value!r} must lie in (0, {hi:g}]")
         parked_at = self.profile.l_start if parked else 0.0
-        cfg = {"parked": 1.0 if parked else 0.0, "l_parked": parked_at}
+        cfg = {"parked": 1.0 if parked else 0.0, "l_parked": parked_at, "v_max": float(v_max), "a_max": float(a_max)}
         self.cfg = np.array([cfg[name] for name in kernels.DRIVE_CFG])
-        self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table
-        self.state = np.array([float(t0)])  # kernels.DS_T
+        self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table.copy()
+        self.state = np.zeros(len(kernels.DRIVE_STATE))
+        self.state[kernels.DS_T] = float(t0)
         self.out = np.zeros(len(kernels.DRIVE_OUT))
+        self.inputs = np.zeros(len(kernels.DRIVE_IN))
         table = ArrayTable()
-        arrays = {"cfg": self.cfg, "profile": self.profile_table, "state": self.state, "out": self.out}
+        arrays = {"cfg": self.cfg, "profile": self.profile_table, "state": self.state, "out": self.out,
+                  "in": self.inputs}
         for name in kernels.DRIVE_ARRAYS:
             table.add(arrays[name])
         self.table = table.packed()
         self._arrays = table
+        self.history = [(float(t0), bool(parked), float(parked_at), self.profile_table.copy())]
+        """The runs followed: (from time [s], parked, l_parked [m], profile table (:func:`profile_at`))."""
         kernels.drive_outputs(self.table)
 
     fast_step = kernels.DRIVE_FAST
@@ -484,19 +498,58 @@ class DriveComponent:
 
     @property
     def outputs(self) -> dict[str, float]:
-        """l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time."""
+        """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] at the current time."""
         return dict(zip(kernels.DRIVE_OUT, self.out.tolist()))
 
-    def step(self, t: float, h: float) -> dict[str, float]:
-        """Advance from ``t`` (the current time) to ``t + h`` [s]; returns l [m], v [m/s], a [m/s2], jerk [m/s3]
-        there. Raises InputError for a step that does not follow on."""
+    def plan(self, t: float, l_target: float) -> None:
+        """Start, at time ``t`` [s] with the car at rest, the run to the rope length ``l_target`` [m] (> 0): the
+        seven-stage profile with the drive's a_max and the top speed min(v_max, sqrt(a_max d / 1.5)) over the
+        distance d, its jerk stages as long as its constant-acceleration stages (t_j = t_a = v / (2 a_max)), so
+        t_total = d / v + 1.5 v / a_max. A target within 1 mm of the car parks it where it is."""
+        if not (math.isfinite(l_target) and l_target > 0):
+            raise InputError(f"command.l = {l_target!r} m must be a rope length > 0 (or 0: no command)")
+        l_now = self.out[0]
+        d = abs(l_target - l_now)
+        if d < 1e-3:
+            self.cfg[kernels.DC_PARKED], self.cfg[kernels.DC_L_PARKED] = 1.0, l_now
+        else:
+            v_max, a_max = self.cfg[kernels.DC_V_MAX], self.cfg[kernels.DC_A_MAX]
+            v = min(v_max, math.sqrt(a_max * d / 1.5))
+            run = Profile(l_now, d, d / v + 1.5 * v / a_max, v, a_max, "up" if l_target < l_now else "down", t)
+            self.profile_table[:] = run.table
+            self.cfg[kernels.DC_PARKED], self.cfg[kernels.DC_L_PARKED] = 0.0, 0.0
+        self.state[kernels.DS_HANDLED] = l_target
+        self.history.append((float(t), bool(self.cfg[kernels.DC_PARKED]), float(self.cfg[kernels.DC_L_PARKED]),
+                             self.profile_table.copy()))
+
+    def step(self, t: float, h: float, command: float | None = None) -> dict[str, float]:
+        """Advance from ``t`` (the current time) to ``t + h`` [s] with the command ``command`` [m] given at t (None:
+        the value in :attr:`inputs`); returns l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] there. Raises
+        InputError for a step that does not follow on or a command that is not a rope length >= 0."""
+        if command is not None:
+            self.inputs[kernels.DI_COMMAND] = command
         check_step(t, h, self.time)
-        kernels.drive_step(self.table, float(t), float(h))
+        c = float(self.inputs[kernels.DI_COMMAND])
+        if not (math.isfinite(c) and c >= 0):
+            raise InputError(f"command.l = {c!r} m must be a rope length > 0, or 0 for no command")
+        code = kernels.drive_step(self.table, float(t), float(h))
+        if code == NEED_SETUP:
+            self.plan(float(t), c)
+            code = kernels.drive_step(self.table, float(t), float(h))
+        if code != DONE:
+            raise InputError(f"the drive step from t = {t!r} s over h = {h!r} s was refused")
         return self.outputs
 
     def get_state(self) -> dict[str, np.ndarray]:
-        return {"state": self.state.copy()}
+        return {"state": self.state.copy(), "cfg": self.cfg.copy(), "profile": self.profile_table.copy(),
+                "inputs": self.inputs.copy()}
 
     def set_state(self, state) -> None:
-        self.state[:] = np.asarray(state["state"], dtype=float)
+        state = {k: np.asarray(v, dtype=float) for k, v in state.items()}
+        s = state["state"]
+        self.state[:] = 0.0
+        self.state[:s.size] = s  # (a state saved before the command existed has the time only)
+        for name, array in (("cfg", self.cfg), ("profile", self.profile_table), ("inputs", self.inputs)):
+            if name in state:
+                array[:] = state[name]
         kernels.drive_outputs(self.table)

@@ -45,7 +45,7 @@ from .fastpath import (
 )
 
 __all__ = ["elevator_scratch", "step_ok", "dt_key", "elevator_step", "building_step", "drive_step", "drive_outputs",
-           "elevator_inputs_ok", "building_outputs", "elevator_start", "elevator_input_rule",
+           "drive_at_rest", "elevator_inputs_ok", "building_outputs", "elevator_start", "elevator_input_rule",
            "ELEVATOR_FAST", "BUILDING_FAST", "DRIVE_FAST", "L_GRID"]
 
 L_GRID = 0.5
@@ -109,14 +109,21 @@ BUILDING_PROP = (("h", 1), ("Phi", 4), ("Gamma", 2))
 BP_H, BP_PHI, BP_GAMMA, BP_SIZE = offsets(BUILDING_PROP)
 
 # ---- drive -------------------------------------------------------------------------------------------------
-DRIVE_ARRAYS = ("cfg", "profile", "state", "out")
-D_CFG, D_PROFILE, D_STATE, D_OUT = range(len(DRIVE_ARRAYS))
+DRIVE_ARRAYS = ("cfg", "profile", "state", "out", "in")
+D_CFG, D_PROFILE, D_STATE, D_OUT, D_IN = range(len(DRIVE_ARRAYS))
 D_ENTRIES = len(DRIVE_ARRAYS)
-DRIVE_CFG = ("parked", "l_parked")
-DC_PARKED, DC_L_PARKED = range(len(DRIVE_CFG))
-DRIVE_OUT = ("l", "v", "a", "jerk")
-"""l [m], v [m/s], a [m/s2], jerk [m/s3]."""
-DS_T = 0  # the drive's state: its time [s]
+DRIVE_CFG = ("parked", "l_parked", "v_max", "a_max")
+"""1 while the car stands at l_parked [m] (0: it follows the profile); the top speed [m/s] and acceleration
+[m/s2] of the runs a command starts."""
+DC_PARKED, DC_L_PARKED, DC_V_MAX, DC_A_MAX = range(len(DRIVE_CFG))
+DRIVE_OUT = ("l", "v", "a", "jerk", "l_stop")
+"""l [m], v [m/s], a [m/s2], jerk [m/s3], and l_stop [m], where the car will next be at rest."""
+DRIVE_STATE = ("t", "handled")
+"""Its time [s] and the command it last acted on (a rope length [m]; 0 = none)."""
+DS_T, DS_HANDLED = range(len(DRIVE_STATE))
+DRIVE_IN = ("command.l",)
+"""The commanded target rope length [m] (the SwayOperation's command.l; 0 = no command)."""
+DI_COMMAND = 0
 
 
 def elevator_scratch(n: int, n_modes: int) -> dict[str, np.ndarray]:
@@ -322,21 +329,46 @@ def building_step(tab, t, h):
 
 @njit(cache=True)
 def drive_outputs(tab):
-    """l [m], v [m/s], a [m/s2], jerk [m/s3] of the drive at its current time into its output entry."""
+    """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] of the drive at its current time into its output entry."""
     cfg, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
     if cfg[DC_PARKED] != 0.0:
-        out[0], out[1], out[2], out[3] = cfg[DC_L_PARKED], 0.0, 0.0, 0.0
+        out[0], out[1], out[2], out[3], out[4] = cfg[DC_L_PARKED], 0.0, 0.0, 0.0, cfg[DC_L_PARKED]
     else:
-        out[0], out[1], out[2], out[3] = profile_at(f64_1d(tab, D_PROFILE), state[DS_T])
+        table = f64_1d(tab, D_PROFILE)
+        out[0], out[1], out[2], out[3] = profile_at(table, state[DS_T])
+        out[4] = table[0] + table[1] * table[5]  # l_start + sign l_total: the end of the run
+
+
+@njit(cache=True)
+def drive_at_rest(tab, t):
+    """True when the car stands still at time t [s]: parked, or before or after its run."""
+    cfg = f64_1d(tab, D_CFG)
+    if cfg[DC_PARKED] != 0.0:
+        return True
+    table = f64_1d(tab, D_PROFILE)
+    return t <= table[3] or t >= table[3] + table[4]
 
 
 @njit(cache=True)
 def drive_step(tab, t, h):
-    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3] at t + h. Returns DONE, or
-    DECLINED for a step that does not follow on (``step_ok``)."""
-    state = f64_1d(tab, D_STATE)
+    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] at t + h.
+
+    The command ``command.l`` given at t (a target rope length [m], 0 = none) is acted on once, at the first
+    step at which the car stands still (a run in progress finishes first): then the step returns NEED_SETUP and
+    the Python side plans the run to it (:meth:`~elevator_sway.fmu.components.DriveComponent.plan`). A withdrawn
+    command (0) leaves the car where it is. Returns DONE, NEED_SETUP, or DECLINED for a step that does not follow
+    on (``step_ok``) or a command that is not finite or negative."""
+    state, inp = f64_1d(tab, D_STATE), f64_1d(tab, D_IN)
     if not step_ok(t, h, state[DS_T]):
         return DECLINED
+    command = inp[DI_COMMAND]
+    if not (math.isfinite(command) and command >= 0.0):
+        return DECLINED
+    if command != state[DS_HANDLED]:
+        if command == 0.0:
+            state[DS_HANDLED] = 0.0
+        elif drive_at_rest(tab, t):
+            return NEED_SETUP
     state[DS_T] = t + h
     drive_outputs(tab)
     return DONE

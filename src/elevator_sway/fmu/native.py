@@ -532,14 +532,15 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 from . import kernels
                 for k, v in drive_frozen.items():
                     slave.values[k] = type(slave.values[k])(v)
-                bound = {n: (kernels.D_OUT, j) for j, n in enumerate(("l", "v", "a", "jerk"))}
+                bound = {n: (kernels.D_OUT, j) for j, n in enumerate(kernels.DRIVE_OUT)}
                 arrays = drive_arrays
                 frozen = dict(drive_frozen)
                 settable = {"parked"}
                 note = ("Native build (no Python): the run is frozen (" + ", ".join(f"{k} = {v!r}" for k, v in
                                                                                  drive_frozen.items())
-                        + "); parked (true: the car stands at l_start) is set before initialisation; "
-                        f"compiled for {cpu}")
+                        + "); parked (true: the car stands at l_start) is set before initialisation; the "
+                        "sway-control input command.l is not acted on in this build (planning a run needs "
+                        f"Python); compiled for {cpu}")
                 constants = {"ES_D_CFG": kernels.D_CFG, "ES_D_PROFILE": kernels.D_PROFILE,
                              "ES_D_STATE": kernels.D_STATE, "ES_D_OUT": kernels.D_OUT}
             identity = json.dumps([name, params.as_dict(), cpu], sort_keys=True)

@@ -68,6 +68,11 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     settings of the experiment (``landing``, ``v_max``, ...).
     """
     params = params or Parameters()
+    from ..experiments import EXPERIMENTS
+
+    if name in EXPERIMENTS and not EXPERIMENTS[name].has_fmu_equivalent:
+        raise ValueError(f"experiment {name}: its ground motion and sway-control operation have no equivalent in "
+                         "the three FMUs' SSP (a ground record is an input of BuildingSway)")
     sc = experiment(name, params, **settings)
     default = Parameters()
     elevator = {k: v for k, v in params.as_dict().items() if v != getattr(default, k)}
@@ -232,7 +237,7 @@ def write_ssps(folder: str | os.PathLike, fmus: dict[str, Path]) -> list[Path]:
     for name in experiment_names():
         try:
             experiment_parameters(name)
-        except ValueError:  # pragma: no cover - every named experiment has an FMU equivalent today
+        except ValueError:  # the quake experiments (a ground record has no SSP of its own)
             continue
         paths.append(write_ssp(folder / f"{name}.ssp", fmus, name))
     return paths
