@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     except ModuleNotFoundError as e:
         print(f"build_fmu.py: error: {missing_message(e.name, 'python build_fmu.py')}", file=sys.stderr)
         return EXIT_MISSING
-    from elevator_sway.fmu.ssp import write_ssps
+    from elevator_sway.fmu.ssp import OPERATED_SSP, write_operated_ssp, write_ssps
 
     t0 = time.perf_counter()
     fmus = {}
@@ -117,8 +117,10 @@ def main(argv: list[str] | None = None) -> int:
         fmus[name] = build_one(name, out / "fmu")
         print(f"built {fmus[name]} ({fmus[name].stat().st_size / 1e3:.0f} kB)")
     ssps = write_ssps(out / "ssp", fmus)
-    print(f"built {ssps[0]} ({ssps[0].stat().st_size / 1e3:.0f} kB, the default experiment) and "
-          f"{len(ssps) - 1} SSPs of the named experiments beside it in {time.perf_counter() - t0:.1f} s")
+    operated = write_operated_ssp(out / "ssp" / OPERATED_SSP, fmus)
+    print(f"built {ssps[0]} ({ssps[0].stat().st_size / 1e3:.0f} kB, the default experiment), "
+          f"{len(ssps) - 1} SSPs of the named experiments and {operated.name} (the four FMUs) beside it in "
+          f"{time.perf_counter() - t0:.1f} s")
     return 0
 
 

@@ -292,7 +292,7 @@ def dt_sequence(name: str, dts=(0.0, 2e-4, 1e-4, 5e-5), modes=(138, 276)) -> lis
 
 
 def main(argv: list[str] | None = None) -> int:
-    from elevator_sway.experiments import experiment_names
+    from elevator_sway.experiments import EXPERIMENTS, experiment_names
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--only", nargs="+", metavar="NAME", help="these experiments only (default: all 25)")
@@ -330,7 +330,8 @@ def main(argv: list[str] | None = None) -> int:
         print_down5(explain_down5())
         print(f"\n{time.perf_counter() - start:.1f} s wall")
         return 0
-    names = args.only or experiment_names()
+    # all 25 of the paper (the sine and the runs), not the quake experiments of issue 17
+    names = args.only or [n for n in experiment_names() if EXPERIMENTS[n].has_fmu_equivalent]
     unknown = [n for n in names if n not in experiment_names()]
     if unknown:
         ap.error(f"unknown experiment(s) {unknown}; known: {', '.join(experiment_names())}")

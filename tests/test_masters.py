@@ -64,7 +64,8 @@ def test_an_ssp_holds_one_experiment_in_every_reading(built, name):
             assert exp != "stationary-bottom" or "resources/start_values.json" not in shipped
     with_fmus = [n for n in experiment_names() if EXPERIMENTS[n].has_fmu_equivalent]  # (not the quake ones)
     assert len(with_fmus) == 25
-    assert sorted(p.stem for p in (built / "ssp").glob("*.ssp")) == sorted(with_fmus + ["ElevatorInBuilding"])
+    assert sorted(p.stem for p in (built / "ssp").glob("*.ssp")) == sorted(
+        with_fmus + ["ElevatorInBuilding", "ElevatorInBuildingOperated"])
 
 
 def test_the_bare_fmus_are_the_default_experiment(fmu_dir):

@@ -1,6 +1,8 @@
 """The sway-control operation (issue 17): its logic, its bad input, the commanded drive, the quake experiments."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from numpy.testing import assert_array_equal
@@ -189,3 +191,67 @@ def test_library_and_fmus_identical_for_the_operated_drive(fmu_dir, sensor, trip
     n = int(round(T / h))
     at = np.r_[0.0, np.arange(n) * h + h]  # the drive's own time after each step: t + h
     assert_array_equal(ls, lib.evaluate(at)[0])
+
+
+def test_ecos_runs_the_four_fmu_ssp_and_the_operation_moves_the_car(built, tmp_path):
+    """ElevatorInBuildingOperated.ssp in Ecos (an independent C++ master): the default experiment's sine trips the
+    operation (0.05 m for 2 s), which sends the parked car from landing 1 to landing 6 through the drive."""
+    pytest.importorskip("ecospy")
+    import zipfile
+
+    from elevator_sway.fmu.ecos import run_ecos
+    from elevator_sway.fmu.ssp import OPERATED_CONNECTIONS
+
+    ssp = built / "ssp" / "ElevatorInBuildingOperated.ssp"
+    with zipfile.ZipFile(ssp) as z:
+        assert sum(n.endswith(".fmu") for n in z.namelist()) == 4
+        ssd = z.read("SystemStructure.ssd").decode()
+    for a, out, b, inp, _ in OPERATED_CONNECTIONS:
+        assert f'startElement="{a}" startConnector="{out}" endElement="{b}" endConnector="{inp}"' in ssd
+    res = run_ecos(ssp, "stationary-bottom-operated", 16.0, 0.01, tmp_path,
+                   columns=[("drive", "l"), ("operation", "command.landing"), ("operation", "tripped"),
+                            ("elevator", "drive.l")])
+    tripped = res["operation::tripped"] > 0
+    assert tripped.any() and 2.0 < res["time"][np.argmax(tripped)] < 4.0
+    assert res["operation::command.landing"][-1] == 6
+    assert res["drive::l"][0] == pytest.approx(P.rope_length_at_landing(1))
+    assert res["drive::l"][-1] == pytest.approx(P.rope_length_at_landing(6), abs=1e-5)
+    assert res["elevator::drive.l"][-1] == pytest.approx(P.rope_length_at_landing(6), abs=1e-5)
+
+
+def test_sweep_cases_over_seeds_and_files_have_clearance_and_trip_measures(tmp_path):
+    """A sweep case of a quake experiment per synthetic seed or motion file: its row has the rope's peak, the
+    clearance exceedances and (operated) the trip; a file counts in the cache key by its content."""
+    from elevator_sway import sweep
+
+    rows = [sweep.run_case({"experiment": "quake-down-5-operated", "seed": seed, "duration": 25.0,
+                            "n_rope_segments": 40, "clearance": 0.05}) for seed in (17, 18)]
+    for row in rows:
+        assert row["error"] == "", row["error"]
+        for key in ("rope_y_max_peak", "rope_x_at_max", "clearance_exceedances", "clearance_exceed_time",
+                    "trips", "trip_time", "trip_landing"):
+            assert key in row, key
+        assert row["clearance"] == 0.05 and row["rope_y_max_peak"] > 0
+    assert rows[0]["rope_y_max_peak"] != rows[1]["rope_y_max_peak"]  # another seed, another motion
+    rec = tmp_path / "rec.csv"
+    t = np.arange(0, 20.001, 0.01)
+    rec.write_text("time,a\n" + "\n".join(f"{a:.2f},{0.3 * math.sin(2 * math.pi * a / 4):.6f}" for a in t) + "\n")
+    case = {"experiment": "quake-down-5", "ground_csv": str(rec), "duration": 10.0, "n_rope_segments": 40}
+    row = sweep.run_case(case)
+    assert row["error"] == "" and "trips" not in row and row["rope_y_max_peak"] > 0
+    key = sweep.case_key(case, "v")
+    rec.write_text(rec.read_text().replace("0.000000", "0.000001", 1))
+    assert sweep.case_key(case, "v") != key
+
+
+@pytest.mark.parametrize("values, match", [
+    ({"reset_level": 0.2, "trip_level": 0.1}, "must not exceed trip_level"),
+    ({"max_score": 0.01}, "safe-landing table is empty for T1"),
+    ({"trip_level": 0.0}, "trip_level"),
+])
+def test_the_sway_operation_fmu_refuses_bad_parameters_with_a_message(fmu_dir, values, match):
+    from elevator_sway.fmu.master import CosimError, FMUInstance
+
+    with FMUInstance(fmu_dir / "SwayOperation.fmu", "o") as o:
+        with pytest.raises(CosimError, match=match):
+            o.initialise(0.0, values)

@@ -241,3 +241,19 @@ def test_modal_sway_in_a_scenario_runs():
     p = es.Parameters()
     res = es.simulate(Scenario(sway, ParkedDrive(p.rope_length_at_landing(28)), 1.0), p, progress=False)
     assert_allclose(res["building.y_roof"], sway.evaluate(res.time)[0], rtol=1e-12, atol=1e-15)
+
+
+def test_a_record_in_the_wrong_units_is_refused(tmp_path):
+    """A record whose values, read in the units given, exceed 10 g is refused naming the file and the sample
+    (here cm/s2 read as m/s2, and m/s2 read as g); the modal building refuses such an array too."""
+    cm = tmp_path / "cm.csv"
+    cm.write_text("time,a\n0,0\n0.01,150.0\n0.02,-320.0\n")
+    with pytest.raises(GroundMotionError, match=r"cm.csv: sample 2 \(t = 0.01 s\).*wrong units"):
+        read_ground_motion(cm)
+    ms2 = tmp_path / "ms2.csv"
+    ms2.write_text("time,a\n0,0\n0.01,3.5\n0.02,12.0\n")
+    read_ground_motion(ms2)  # 12 m/s2 is a (strong) record
+    with pytest.raises(GroundMotionError, match="sample 3"):
+        read_ground_motion(ms2, units="g")
+    with pytest.raises(SwayError, match="other units"):
+        ModalSway([0.0, 1.0], [0.0, 150.0])

@@ -13,7 +13,12 @@ from numba import njit
 
 __all__ = ["mode_shape", "SineSway", "TabulatedSway", "ModalSway", "SwayError", "CUBIC_PARTICIPATION",
            "oscillator_propagator", "mode_shape_at", "modal_forcing", "modal_propagate", "modal_acceleration",
-           "DEFAULT_MODAL_MASS"]
+           "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION"]
+
+MAX_GROUND_ACCELERATION = 100.0
+"""Largest |ground acceleration| a record may hold [m/s2] (about 10 g; the strongest records reach 3-4 g): beyond
+it the record is refused as one in other units (cm/s2, mm/s2, or g taken as m/s2 the wrong way round). The
+BuildingSway FMU refuses such a ground.a too."""
 
 DEFAULT_MODAL_MASS = 2.0e7
 """Default generalised mass of the fundamental mode with the roof-normalised shape [kg] (a 57-storey tower of
@@ -294,6 +299,10 @@ class ModalSway:
         grids = []
         if t is not None:
             t, a = _checked_series("ground acceleration record", t, "ground_a", ground_a)
+            big = np.flatnonzero(np.abs(a) > MAX_GROUND_ACCELERATION)
+            if big.size:
+                raise SwayError(f"ground acceleration record: ground_a[{big[0]}] = {a[big[0]]!r} m/s2 exceeds "
+                                f"{MAX_GROUND_ACCELERATION:g} m/s2 (10 g): is the record in other units?")
             grids.append(t)
         if wind_t is not None:
             wind_t, wind_force = _checked_series("wind force record", wind_t, "wind_force", wind_force)

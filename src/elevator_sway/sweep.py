@@ -113,8 +113,9 @@ def case_measures(result) -> dict[str, float]:
         c = measures.clearance_measures(result)
         out.update({"rope_y_max_peak": c["rope.y_max"], "rope_x_at_max": c["rope.x_at_max"],
                     "clearance": c["clearance"], "clearance_exceedances": c["rope.exceedances"],
-                    "clearance_exceed_time": c["rope.exceed_time"],
-                    "clearance_first_exceedance": c["rope.first_exceedance"]})
+                    "clearance_exceed_time": c["rope.exceed_time"]})
+        if c["rope.exceedances"] > 0:  # (a time only when there is one: the table leaves the cell empty)
+            out["clearance_first_exceedance"] = c["rope.first_exceedance"]
     out.update(trip_measures(drive))
     if hasattr(drive, "times"):  # a run: the same peaks while the car moves (without the parked start and end)
         t = result.time
@@ -128,9 +129,9 @@ def case_measures(result) -> dict[str, float]:
 
 def trip_measures(drive) -> dict[str, float]:
     """The sway-control operation's measures of an operated run (a drive with the operation's ``log``, e.g.
-    :class:`elevator_sway.operation.OperatedDrive`): ``trips``, ``trip_time`` [s] (the first; nan if none),
-    ``trip_landing`` (the landing it sent the car to; 0 if none), ``reset_time`` [s] (the first reset after it;
-    nan if none). Empty for a drive without an operation."""
+    :class:`elevator_sway.operation.OperatedDrive`): ``trips``, ``trip_landing`` (the landing the first trip
+    sent the car to; 0 if none), ``trip_time`` [s] (the first trip; only if there was one), ``reset_time`` [s]
+    (the first reset; only if there was one). Empty for a drive without an operation."""
     log = getattr(drive, "log", None)
     if log is None:
         return {}
@@ -140,10 +141,13 @@ def trip_measures(drive) -> dict[str, float]:
     tripped = log[:, col["tripped"]] > 0
     first = int(np.argmax(tripped)) if tripped.any() else -1
     resets = np.flatnonzero(np.diff(tripped.astype(int)) < 0) + 1
-    return {"trips": float(log[-1, col["trips"]]),
-            "trip_time": float(drive.t[first]) if first >= 0 else float("nan"),
-            "trip_landing": float(log[first, col["command.landing"]]) if first >= 0 else 0.0,
-            "reset_time": float(drive.t[resets[0]]) if resets.size else float("nan")}
+    out = {"trips": float(log[-1, col["trips"]]),
+           "trip_landing": float(log[first, col["command.landing"]]) if first >= 0 else 0.0}
+    if first >= 0:  # (times only of what happened: the table leaves the cell empty otherwise)
+        out["trip_time"] = float(drive.t[first])
+    if resets.size:
+        out["reset_time"] = float(drive.t[resets[0]])
+    return out
 
 
 def warm_up() -> None:

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from .. import rail, system
-from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, oscillator_propagator
+from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION, oscillator_propagator
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
@@ -401,8 +401,9 @@ class BuildingComponent:
         for name, value in (("ground.a", ground_a), ("wind.F", wind_force)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} = {value!r} is not finite")
-        if abs(ground_a) > 100.0:
-            raise ValueError(f"ground.a = {ground_a!r} m/s2 is outside [-100, 100] m/s2 (10 g)")
+        if abs(ground_a) > MAX_GROUND_ACCELERATION:
+            raise ValueError(f"ground.a = {ground_a!r} m/s2 is outside [-{MAX_GROUND_ACCELERATION:g}, "
+                             f"{MAX_GROUND_ACCELERATION:g}] m/s2 (10 g)")
         code = kernels.building_step(self.table, float(t), float(h))
         if code == NEED_SETUP:
             self._set_propagator(float(h))

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
-from ..building import modal_acceleration, modal_forcing, modal_propagate
+from ..building import MAX_GROUND_ACCELERATION, modal_acceleration, modal_forcing, modal_propagate
 from ..inputs import INPUT_OK, INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..slots import indices, offsets
@@ -310,7 +310,8 @@ def building_step(tab, t, h):
     """
     cfg, state, inp, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_IN), f64_1d(tab, B_OUT)
     ga, wind = inp[BI_GROUND_A], inp[BI_WIND]
-    if not step_ok(t, h, state[BS_T]) or not (math.isfinite(ga) and math.isfinite(wind)) or abs(ga) > 100.0:
+    if (not step_ok(t, h, state[BS_T]) or not (math.isfinite(ga) and math.isfinite(wind))
+            or abs(ga) > MAX_GROUND_ACCELERATION):
         return DECLINED
     if cfg[BC_MODAL] != 0.0:
         prop = f64_1d(tab, B_PROP)

@@ -30,6 +30,7 @@ from ..parameters import Parameters
 from ..profile import Profile
 
 __all__ = ["CONNECTIONS", "DEFAULT_EXPERIMENT", "MAIN_SSP", "SSP_RULE", "experiment_parameters", "write_ssp",
+           "write_operated_ssp", "OPERATED_SSP", "OPERATED_COMPONENTS", "OPERATED_CONNECTIONS",
            "write_ssps", "with_start_values", "read_parameter_set", "parameter_set_names", "check_parameter_set",
            "check_library_version", "installed_library_fingerprint", "fmu_library_fingerprint", "SSPError"]
 
@@ -53,6 +54,19 @@ CONNECTIONS = [  # (from component, output, to component, input, unit)
     ("drive", "v", "elevator", "drive.v", "m/s"),
     ("drive", "a", "elevator", "drive.a", "m/s2"),
 ]
+
+OPERATED_SSP = "ElevatorInBuildingOperated.ssp"
+"""The four FMUs: the default SSP's three and SwayOperation, which reads the roof motion and the drive's next
+stop and commands the drive (:func:`write_operated_ssp`)."""
+OPERATED_COMPONENTS = {**COMPONENTS, "operation": "SwayOperation"}
+OPERATED_CONNECTIONS = CONNECTIONS + [
+    ("building", "y_roof", "operation", "y_roof", "m"),
+    ("building", "a_roof", "operation", "a_roof", "m/s2"),
+    ("drive", "l_stop", "operation", "l_stop", "m"),
+    ("operation", "command.l", "drive", "command.l", "m"),
+]
+OPERATED_EXPERIMENT = {"trip_level": 0.05, "hold_time": 2.0, "reset_level": 0.02, "reset_time": 30.0}
+"""The operation's values in the operated SSP: the default experiment's 0.1 m sine trips it after 2 s."""
 
 
 class SSPError(ValueError):
@@ -117,14 +131,15 @@ SSP_RULE = ("One experiment per SSP, one ParameterBinding per component, the set
 """The rule every SSP of :func:`write_ssp` follows (written into the SSD's System description)."""
 
 
-def _ssd(fmu_vars: dict[str, dict[str, str]], name: str, stop_time: float) -> bytes:
+def _ssd(fmu_vars: dict[str, dict[str, str]], name: str, stop_time: float, components: dict[str, str] = COMPONENTS,
+         connections: list = CONNECTIONS) -> bytes:
     ssd, ssc = NS["ssd"], NS["ssc"]
     root = ET.Element(f"{{{ssd}}}SystemStructureDescription", name="ElevatorInBuilding", version="1.0")
     system = ET.SubElement(root, f"{{{ssd}}}System", name="ElevatorInBuilding",
                            description=f"elevator-sway: building sway and car drive into the rope-car-shoe-rail "
                            f"model; experiment {name}. {SSP_RULE}")
     elements = ET.SubElement(system, f"{{{ssd}}}Elements")
-    for comp, model in COMPONENTS.items():
+    for comp, model in components.items():
         c = ET.SubElement(elements, f"{{{ssd}}}Component", name=comp, source=f"resources/{model}.fmu",
                           type="application/x-fmu-sharedlibrary")
         conns = ET.SubElement(c, f"{{{ssd}}}Connectors")
@@ -133,8 +148,8 @@ def _ssd(fmu_vars: dict[str, dict[str, str]], name: str, stop_time: float) -> by
             ET.SubElement(cn, f"{{{ssc}}}Real", unit=unit)
         bindings = ET.SubElement(c, f"{{{ssd}}}ParameterBindings")
         ET.SubElement(bindings, f"{{{ssd}}}ParameterBinding", source=f"ssv/{comp}/{name}.ssv")
-    connections = ET.SubElement(system, f"{{{ssd}}}Connections")
-    for a, out, b, inp, _ in CONNECTIONS:
+    connections_list, connections = connections, ET.SubElement(system, f"{{{ssd}}}Connections")
+    for a, out, b, inp, _ in connections_list:
         ET.SubElement(connections, f"{{{ssd}}}Connection", startElement=a, startConnector=out, endElement=b,
                       endConnector=inp)
     ET.SubElement(root, f"{{{ssd}}}DefaultExperiment", startTime="0.0", stopTime=repr(float(stop_time)))
@@ -222,6 +237,41 @@ def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: s
                                                                        experiment_name),
                            compress_type=zipfile.ZIP_STORED)
                 z.writestr(f"ssv/{comp}/{experiment_name}.ssv", _parameter_set(experiment_name, values[comp]))
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT,
+                       operation: dict | None = None) -> Path:
+    """Write the SSP of the four FMUs (:data:`OPERATED_COMPONENTS`, :data:`OPERATED_CONNECTIONS`): the named
+    experiment ``experiment_name`` with SwayOperation connected (its values ``operation``, default
+    :data:`OPERATED_EXPERIMENT`); one parameter set, ``<experiment>-operated``, as :data:`SSP_RULE` asks.
+    Returns the path."""
+    from fmpy import read_model_description
+
+    path = Path(path)
+    values = experiment_parameters(experiment_name)
+    values["operation"] = dict(OPERATED_EXPERIMENT if operation is None else operation)
+    set_name = f"{experiment_name}-operated"
+    fmu_vars: dict[str, dict[str, tuple[str, str]]] = {}
+    for comp, model in OPERATED_COMPONENTS.items():
+        md = read_model_description(str(fmus[model]))
+        fmu_vars[comp] = {v.name: (v.causality, v.unit or "1") for v in md.modelVariables
+                          if v.causality in ("input", "output") and v.type == "Real"}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=path.parent)
+    os.close(fd)
+    try:
+        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
+            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, set_name, experiment(experiment_name).duration,
+                                                   OPERATED_COMPONENTS, OPERATED_CONNECTIONS))
+            for comp, model in OPERATED_COMPONENTS.items():
+                z.writestr(f"resources/{model}.fmu", with_start_values(Path(fmus[model]), values[comp], set_name),
+                           compress_type=zipfile.ZIP_STORED)
+                z.writestr(f"ssv/{comp}/{set_name}.ssv", _parameter_set(set_name, values[comp]))
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
