@@ -1,16 +1,23 @@
-"""Response measures of a run: peaks, steady amplitudes, and impact measures that converge (MODEL.md §9, §10).
+"""Response measures of a run: peaks, steady amplitudes and impact measures (MODEL.md §9, §10).
 
 A retainer-plate impact lasts a few milliseconds; its raw peak force depends
-on the smallest change of Δt, N or the mode count and does not converge. The
-kernel integrates every shoe's contact force F and plate force P over every
-step (columns ``shoe.J_*`` and ``plate.J_*``, cumulative impulse [N.s]), so
-two measures that do converge are available at any output rate:
+on the smallest change of Δt, N or the mode count. The kernel integrates every
+shoe's contact force F and plate force P over every step (columns ``shoe.J_*``
+and ``plate.J_*``, cumulative impulse [N.s]), so two impact measures that do
+not depend on the output rate are available:
 
 - impulse per impact: the plate impulse of each contact episode (consecutive
   output intervals with plate impulse), and the total plate impulse;
 - low-passed force: the interval-mean force dJ/dt, filtered by a zero-phase
   4th-order Butterworth low-pass at ``cutoff`` (default 20 Hz, below the
   26 Hz first rail mode), and its peak.
+
+Neither converges everywhere. Where the car rattles between its retainer
+plates (parked near the top, the upper shaft of a run) the refinements Δt/2,
+2N and twice the rail modes reorder the impacts, and no force measure of a
+single trajectory converges to 2 %: docs/convergence.md lists, per named
+experiment, which measures converge and the spread of the others
+(``python benchmarks/convergence.py``).
 """
 from __future__ import annotations
 
@@ -23,7 +30,7 @@ __all__ = ["peaks", "clearance_measures", "interval_mean_force", "low_passed", "
 
 SHOES = ("UL", "UR", "LL", "LR")
 DEFAULT_CUTOFF = 20.0
-"""Low-pass cutoff of the converging force measures [Hz]."""
+"""Low-pass cutoff of the low-passed force measures [Hz]."""
 
 
 def peaks(result) -> dict[str, float]:
@@ -144,8 +151,9 @@ def steady_force_amplitude(result, shoe: str = "UL", window: tuple[float, float]
 
     Uses the interval-mean force from the cumulative impulse (so every impact
     inside an output interval counts, whatever the output rate); for a sine it
-    is the sine's amplitude. Unlike the peak of an impact-laden force it
-    converges with dt, N and the mode count (tests/test_convergence.py).
+    is the sine's amplitude. It depends on the impacts far less than a peak
+    does, but converges to 2 % in only some named experiments
+    (docs/convergence.md lists which).
     """
     a, b = window if window is not None else steady_window(result)
     t, f = interval_mean_force(result, f"shoe.J_{shoe}")
