@@ -50,7 +50,8 @@ def _public_callables():
         if inspect.isfunction(obj):
             out.append((f"elevator_sway.{name}", obj))
         elif inspect.isclass(obj) and not issubclass(obj, BaseException):
-            out.append((f"elevator_sway.{name}", obj))
+            if not getattr(obj, "_is_protocol", False):  # a Protocol is not constructed: its methods are checked
+                out.append((f"elevator_sway.{name}", obj))
             for member, value in vars(obj).items():
                 if inspect.isfunction(value) and not member.startswith("_"):
                     out.append((f"elevator_sway.{name}.{member}", value))

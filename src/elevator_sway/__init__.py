@@ -22,8 +22,8 @@ from ._jitcache import ensure_fresh_cache
 
 ensure_fresh_cache()
 
-from .building import SineSway, TabulatedSway, mode_shape  # noqa: E402
-from .experiments import ParkedDrive, Scenario, TabulatedDrive, experiment, experiment_names  # noqa: E402
+from .building import ModalSway, SineSway, TabulatedSway, mode_shape  # noqa: E402
+from .experiments import Drive, ParkedDrive, Scenario, Sway, TabulatedDrive, experiment, experiment_names  # noqa: E402
 from .linear import linearize, modal_analysis  # noqa: E402
 from .parameters import ParameterError, Parameters, parameter_table  # noqa: E402
 from .plant import plant  # noqa: E402
@@ -34,6 +34,6 @@ from .solver import COLUMNS, DivergenceError, InputError  # noqa: E402
 __version__ = "0.1.0"
 
 __all__ = ["Parameters", "ParameterError", "parameter_table", "simulate", "Result", "Scenario", "ParkedDrive",
-           "TabulatedDrive", "SineSway", "TabulatedSway", "mode_shape", "Profile", "ProfileError", "stage_times",
-           "experiment", "experiment_names", "COLUMNS", "DivergenceError", "InputError", "linearize", "modal_analysis", "plant",
-           "__version__"]
+           "TabulatedDrive", "Sway", "Drive", "SineSway", "TabulatedSway", "ModalSway", "mode_shape", "Profile",
+           "ProfileError", "stage_times", "experiment", "experiment_names", "COLUMNS", "DivergenceError",
+           "InputError", "linearize", "modal_analysis", "plant", "__version__"]

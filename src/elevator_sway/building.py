@@ -272,9 +272,9 @@ class ModalSway:
     T1 : float
         Period of the fundamental mode [s].
     zeta : float
-        Damping ratio of the mode, in [0, 1).
+        Damping ratio of the mode [-], in [0, 1).
     participation : float
-        Modal participation factor (default: the cubic shape's, :data:`CUBIC_PARTICIPATION`).
+        Modal participation factor [-] (default: the cubic shape's, :data:`CUBIC_PARTICIPATION`).
     wind_t, wind_force : array of float, optional
         Sample times [s] and the modal (roof-level) wind force [N] of a wind record.
     modal_mass : float
@@ -329,22 +329,59 @@ class ModalSway:
                    modal_mass=params.modal_mass)
 
     def motion(self, t) -> np.ndarray:
-        """(q [m], q' [m/s], q'' [m/s2]) relative to the ground at times ``t`` [s], as an array (n, 3)."""
+        """The roof's motion relative to the ground.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        motion : array of float, shape (n, 3)
+            Per time (flattened): roof displacement q [m], velocity q' [m/s] and acceleration q'' [m/s2].
+        """
         times = np.ascontiguousarray(np.atleast_1d(np.asarray(t, dtype=float)).ravel())
         out = np.empty((times.size, 3))
         _modal_evaluate(self.t, self.states, self.forcing, self.omega, self.zeta, times, out)
         return out
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """(roof displacement q [m], velocity q' [m/s]) relative to the ground at times ``t`` [s]."""
+        """Roof motion relative to the ground, as a :class:`~elevator_sway.experiments.Scenario` reads a sway.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+
+        Returns
+        -------
+        q : array of float
+            Roof displacement [m], of the shape of ``t``.
+        v : array of float
+            Roof velocity [m/s], of the shape of ``t``.
+        """
         shape = np.shape(t)
         m = self.motion(t)
         return m[:, 0].reshape(shape), m[:, 1].reshape(shape)
 
     def acceleration(self, t, left: bool = False) -> np.ndarray:
-        """Roof acceleration relative to the ground q'' [m/s2] at times ``t`` [s]; at a sample time it jumps with
-        the forcing: ``left=True`` gives the value just before the sample (the forcing of the interval that
-        ends there), which the BuildingSway FMU reports as a_roof at the end of a communication step."""
+        """Roof acceleration relative to the ground.
+
+        Parameters
+        ----------
+        t : float or array of float
+            Times [s].
+        left : bool
+            At a sample time the acceleration jumps with the forcing. ``True`` gives the value just before the
+            sample (the forcing of the interval that ends there), which the BuildingSway FMU reports as a_roof at
+            the end of a communication step; ``False`` the value just after.
+
+        Returns
+        -------
+        a : array of float
+            Roof acceleration q'' [m/s2], of the shape of ``t``.
+        """
         m = self.motion(t)
         if not left:
             return m[:, 2].reshape(np.shape(t))
