@@ -8,13 +8,16 @@ new user meets them:
    warm (``benchmarks/bench_cli.py`` times the warm run in detail);
 2. ``python build_fmu.py`` twice: the first build compiles the FMU kernels, the second is warm;
 3. ``elevator-sway validate --fast`` and ``elevator-sway report --quick``, each twice (the first run also
-   fills the caches of what they start).
+   fills the caches of what they start);
+4. the other commands of the README's table, each twice (first, warm): ``experiments``, ``params``,
+   ``cosim stationary-bottom``, ``modes --l 167.4`` (and ``--reduce 40``), ``resonance-map`` and the
+   README's six-case ``sweep``.
 
 Each line prints wall and CPU seconds (user + system of the command and of every process it waited for).
 On a machine shared with other work the wall time exceeds the CPU time; the CPU time is the figure to
 compare between runs and machines.
 
-    python benchmarks/bench_commands.py [--only run,build,validate,report]
+    python benchmarks/bench_commands.py [--only run,build,validate,report,list,cosim,modes,resonance,sweep]
 """
 from __future__ import annotations
 
@@ -46,7 +49,8 @@ def timed(cmd: list[str], env: dict, cwd: Path) -> tuple[float, float, int]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--only", default="run,build,validate,report", help="comma-separated parts to time")
+    ap.add_argument("--only", default="run,build,validate,report,list,cosim,modes,resonance,sweep",
+                    help="comma-separated parts to time")
     args = ap.parse_args()
     parts = set(args.only.split(","))
     head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"], capture_output=True,
@@ -67,7 +71,7 @@ def main() -> int:
         if "run" in parts:
             steps += [(f"run stationary-bottom ({k})", cli + ["run", "stationary-bottom", "--out", str(tmp / "run"),
                                                                "--quiet"]) for k in ("first: compiles", "warm")]
-        if "build" in parts or "validate" in parts:
+        if "build" in parts or "validate" in parts or "cosim" in parts:
             steps += [(f"python build_fmu.py ({k})", [sys.executable, "build_fmu.py", "--out", str(build)])
                       for k in (("first: compiles", "warm") if "build" in parts else ("untimed",))]
         if "validate" in parts:
@@ -76,6 +80,22 @@ def main() -> int:
         if "report" in parts:
             steps += [(f"report --quick ({k})", cli + ["report", "--quick", "--out", str(tmp / "report")])
                       for k in ("first", "again")]
+        if "list" in parts:
+            steps += [(f"{c} ({k})", cli + [c]) for c in ("experiments", "params") for k in ("first", "warm")]
+        if "cosim" in parts:
+            steps += [(f"cosim stationary-bottom ({k})", cli + ["cosim", "stationary-bottom", "--fmu-dir",
+                                                                str(build / "fmu"), "--out", str(tmp / "cosim"),
+                                                                "--quiet"]) for k in ("first", "warm")]
+        if "modes" in parts:
+            steps += [(f"modes --l 167.4{extra} ({k})", cli + ["modes", "--l", "167.4"] + extra.split())
+                      for extra in ("", " --reduce 40") for k in ("first", "warm")]
+        if "resonance" in parts:
+            steps += [(f"resonance-map ({k})", cli + ["resonance-map", "--out", str(tmp / "map")])
+                      for k in ("first", "warm")]
+        if "sweep" in parts:
+            steps += [(f"sweep up-5, 6 cases ({k})", cli + ["sweep", "up-5", "--grid", "v_max=5:6:0.5", "--grid",
+                                                            "direction=up,down", "--out", str(tmp / f"sweep-{k}"),
+                                                            "--quiet"]) for k in ("first", "warm")]
         print(f"\n  {'command':<44} {'wall [s]':>9} {'CPU [s]':>9}")
         for name, cmd in steps:
             wall, cpu, rc = timed(cmd, env, src)
