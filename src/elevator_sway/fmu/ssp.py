@@ -209,55 +209,16 @@ def with_start_values(fmu: Path, values: dict[str, float | int | bool], tag: str
     return buf.getvalue()
 
 
-def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT) -> Path:
-    """Write the SSP of one named experiment to ``path`` from the built FMUs {model name: path}; returns the path.
-
-    One ParameterBinding per component (``ssv/<component>/<experiment>.ssv``, the set named after the
-    experiment), and FMUs whose start values are the experiment's (:func:`with_start_values`): see
-    :data:`SSP_RULE`. Raises ValueError for an experiment the FMUs cannot run.
-    """
+def _write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str, set_name: str,
+               values: dict[str, dict], components: dict[str, str], connections) -> Path:
+    """Write an SSP of ``components`` (component -> FMU model) wired by ``connections``: the SSD, each FMU with
+    the start values ``values[component]`` and its parameter set ``ssv/<component>/<set_name>.ssv``. The file
+    appears whole or not at all. Returns the path."""
     from fmpy import read_model_description
 
     path = Path(path)
-    values = experiment_parameters(experiment_name)
     fmu_vars: dict[str, dict[str, tuple[str, str]]] = {}
-    for comp, model in COMPONENTS.items():
-        md = read_model_description(str(fmus[model]))
-        fmu_vars[comp] = {v.name: (v.causality, v.unit or "1") for v in md.modelVariables
-                          if v.causality in ("input", "output") and v.type == "Real"}
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix=".ssp", dir=path.parent)
-    os.close(fd)
-    try:
-        with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
-            z.writestr("SystemStructure.ssd", _ssd(fmu_vars, experiment_name, experiment(experiment_name).duration))
-            for comp, model in COMPONENTS.items():
-                # an FMU is a deflated archive already: stored as it is
-                z.writestr(f"resources/{model}.fmu", with_start_values(Path(fmus[model]), values[comp],
-                                                                       experiment_name),
-                           compress_type=zipfile.ZIP_STORED)
-                z.writestr(f"ssv/{comp}/{experiment_name}.ssv", _parameter_set(experiment_name, values[comp]))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT,
-                       operation: dict | None = None) -> Path:
-    """Write the SSP of the four FMUs (:data:`OPERATED_COMPONENTS`, :data:`OPERATED_CONNECTIONS`): the named
-    experiment ``experiment_name`` with SwayOperation connected (its values ``operation``, default
-    :data:`OPERATED_EXPERIMENT`); one parameter set, ``<experiment>-operated``, as :data:`SSP_RULE` asks.
-    Returns the path."""
-    from fmpy import read_model_description
-
-    path = Path(path)
-    values = experiment_parameters(experiment_name)
-    values["operation"] = dict(OPERATED_EXPERIMENT if operation is None else operation)
-    set_name = f"{experiment_name}-operated"
-    fmu_vars: dict[str, dict[str, tuple[str, str]]] = {}
-    for comp, model in OPERATED_COMPONENTS.items():
+    for comp, model in components.items():
         md = read_model_description(str(fmus[model]))
         fmu_vars[comp] = {v.name: (v.causality, v.unit or "1") for v in md.modelVariables
                           if v.causality in ("input", "output") and v.type == "Real"}
@@ -267,8 +228,9 @@ def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experimen
     try:
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd", _ssd(fmu_vars, set_name, experiment(experiment_name).duration,
-                                                   OPERATED_COMPONENTS, OPERATED_CONNECTIONS))
-            for comp, model in OPERATED_COMPONENTS.items():
+                                                   components, connections))
+            for comp, model in components.items():
+                # an FMU is a deflated archive already: stored as it is
                 z.writestr(f"resources/{model}.fmu", with_start_values(Path(fmus[model]), values[comp], set_name),
                            compress_type=zipfile.ZIP_STORED)
                 z.writestr(f"ssv/{comp}/{set_name}.ssv", _parameter_set(set_name, values[comp]))
@@ -277,6 +239,29 @@ def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experimen
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT) -> Path:
+    """Write the SSP of one named experiment to ``path`` from the built FMUs {model name: path}; returns the path.
+
+    One ParameterBinding per component (``ssv/<component>/<experiment>.ssv``, the set named after the
+    experiment), and FMUs whose start values are the experiment's (:func:`with_start_values`): see
+    :data:`SSP_RULE`. Raises ValueError for an experiment the FMUs cannot run.
+    """
+    return _write_ssp(path, fmus, experiment_name, experiment_name, experiment_parameters(experiment_name),
+                      COMPONENTS, CONNECTIONS)
+
+
+def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT,
+                       operation: dict | None = None) -> Path:
+    """Write the SSP of the four FMUs (:data:`OPERATED_COMPONENTS`, :data:`OPERATED_CONNECTIONS`): the named
+    experiment ``experiment_name`` with SwayOperation connected (its values ``operation``, default
+    :data:`OPERATED_EXPERIMENT`); one parameter set, ``<experiment>-operated``, as :data:`SSP_RULE` asks.
+    Returns the path."""
+    values = experiment_parameters(experiment_name)
+    values["operation"] = dict(OPERATED_EXPERIMENT if operation is None else operation)
+    return _write_ssp(path, fmus, experiment_name, f"{experiment_name}-operated", values, OPERATED_COMPONENTS,
+                      OPERATED_CONNECTIONS)
 
 
 def write_ssps(folder: str | os.PathLike, fmus: dict[str, Path]) -> list[Path]:
