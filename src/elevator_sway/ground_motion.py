@@ -94,13 +94,15 @@ class GroundMotion:
 
 # ---------------------------------------------------------------- shared post-processing
 
-def _check_factor(name: str, value: float) -> float:
+def _positive(name: str, value, unit: str | None = None) -> float:
+    """``value`` as a float, or GroundMotionError naming ``name`` (and ``unit``) unless finite and > 0."""
+    rule = "must be a finite number > 0" + (f" [{unit}]" if unit else "")
     try:
         value = float(value)
     except (TypeError, ValueError):
-        raise GroundMotionError(f"{name} = {value!r} must be a finite number > 0") from None
+        raise GroundMotionError(f"{name} = {value!r} {rule}") from None
     if not (math.isfinite(value) and value > 0):
-        raise GroundMotionError(f"{name} = {value!r} must be a finite number > 0")
+        raise GroundMotionError(f"{name} = {value!r} {rule}")
     return value
 
 
@@ -110,8 +112,8 @@ def _time_mean(t: np.ndarray, a: np.ndarray) -> float:
 
 
 def _finish(t, a_file, *, dt, title, source, file_units, scale, baseline_correct, g) -> GroundMotion:
-    scale = _check_factor("scale", scale)
-    to_si = _check_factor("g", g) if file_units == "g" else 1.0
+    scale = _positive("scale", scale)
+    to_si = _positive("g", g) if file_units == "g" else 1.0
     a = np.asarray(a_file, dtype=float) * (to_si * scale)
     big = np.flatnonzero(np.abs(a) > MAX_GROUND_ACCELERATION)
     if big.size:
@@ -344,23 +346,13 @@ def read_wind_csv(path, *, scale: float = 1.0) -> WindForce:
     WindForce
         t [s], F [N], title, source (the path).
     """
-    scale = _check_factor("scale", scale)
+    scale = _positive("scale", scale)
     src = str(path)
     t, force, title = _read_two_columns(src, "force")
     return WindForce(t=t, F=force * scale, title=title, source=src, info={"scale": scale})
 
 
 # ---------------------------------------------------------------- Kanai-Tajimi / Clough-Penzien
-
-def _positive(name: str, value, unit: str) -> float:
-    try:
-        value = float(value)
-    except (TypeError, ValueError):
-        raise GroundMotionError(f"{name} = {value!r} must be a finite number > 0 [{unit}]") from None
-    if not (math.isfinite(value) and value > 0):
-        raise GroundMotionError(f"{name} = {value!r} must be a finite number > 0 [{unit}]")
-    return value
-
 
 def _kt_cp_response(f, T_g, zeta_g, T_f, zeta_f):
     """Complex frequency response H(i w) of the KT filter times the CP high-pass at frequencies f [Hz]."""
