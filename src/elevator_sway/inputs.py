@@ -18,13 +18,15 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["INPUTS", "INPUT_UNITS", "InputError", "INPUT_OK", "INPUT_NOT_FINITE", "INPUT_OUTSIDE_HOISTWAY",
+__all__ = ["INPUTS", "N_INPUTS", "INPUT_UNITS", "InputError", "INPUT_OK", "INPUT_NOT_FINITE", "INPUT_OUTSIDE_HOISTWAY",
            "INPUT_ACCELERATION", "INPUT_CRITICAL_SPEED", "input_limits", "input_rule_broken", "first_broken_input",
            "input_error"]
 
 INPUTS = ("building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M")
+N_INPUTS = len(INPUTS)
+"""Length of an input vector (the inputs of every kernel, in the order of INPUTS)."""
 INPUT_UNITS = ("m", "m/s", "m", "m/s", "m/s2", "N", "N.m")
-_L, _V, _A = 2, 3, 4
+_L, _V, _A = (INPUTS.index(name) for name in ("drive.l", "drive.v", "drive.a"))
 
 INPUT_OK, INPUT_NOT_FINITE, INPUT_OUTSIDE_HOISTWAY, INPUT_ACCELERATION, INPUT_CRITICAL_SPEED = range(5)
 """Rule codes, in the order in which the rules are checked (0: all rules hold)."""

@@ -20,7 +20,7 @@ import numpy as np
 from .. import rail, system
 from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION, oscillator_propagator
 from ..experiments import ParkedDrive
-from ..inputs import INPUT_OK, input_error, input_limits, input_rule_broken
+from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
 from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, Profile
 from ..slots import indices
@@ -79,7 +79,7 @@ class ElevatorComponent:
     """Cached Zhai steps (one per range of rope lengths on the 0.5 m grid) before the cache starts afresh."""
 
     def __init__(self, params: Parameters, inputs, t0: float = 0.0) -> None:
-        u = np.array(inputs, dtype=float).reshape(7)
+        u = np.array(inputs, dtype=float).reshape(N_INPUTS)
         self.params = params
         # the stability bound is checked step by step for the rope lengths each step visits
         self.solver = Solver(params.replace(dt=0.0), float(u[_L]), l_range=(u[_L], u[_L]), t0=t0, inputs0=u)
@@ -139,7 +139,7 @@ class ElevatorComponent:
     def check_inputs(self, u) -> None:
         """Raise :class:`~elevator_sway.solver.InputError` naming the first input (7,) the model cannot take (the
         compiled rule of :mod:`elevator_sway.inputs`, which the compiled step applies too)."""
-        u = np.asarray(u, dtype=float).reshape(7)
+        u = np.asarray(u, dtype=float).reshape(N_INPUTS)
         rule, column = input_rule_broken(u, *input_limits(self.params))
         if rule != INPUT_OK:
             raise input_error(rule, column, u, self.params)
@@ -165,7 +165,7 @@ class ElevatorComponent:
         :class:`~elevator_sway.solver.DivergenceError`.
         """
         if inputs is not None:
-            self.u[:] = np.asarray(inputs, dtype=float).reshape(7)
+            self.u[:] = np.asarray(inputs, dtype=float).reshape(N_INPUTS)
         self._raise_pending()
         check_step(t, h, self.time)
         self.check_inputs(self.u)
@@ -180,7 +180,7 @@ class ElevatorComponent:
             if code == NEED_SETUP:
                 self._add_dt(*self.work[kernels.W_KEY:kernels.W_KEY + 3].tolist())
             elif code == DECLINED:
-                self.check_inputs(self.work[kernels.W_END:kernels.W_END + 7])
+                self.check_inputs(self.work[kernels.W_END:kernels.W_END + N_INPUTS])
                 raise InputError("the inputs carried forward over the step leave the model's range")
             else:
                 self._raise_pending()

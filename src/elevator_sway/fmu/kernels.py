@@ -14,7 +14,7 @@ import numpy as np
 from numba import carray, cfunc, njit
 
 from ..building import MAX_GROUND_ACCELERATION, modal_acceleration, modal_forcing, modal_propagate
-from ..inputs import INPUT_OK, INPUTS, input_rule_broken
+from ..inputs import INPUT_OK, INPUTS, N_INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..slots import indices, offsets
 from ..solver import (
@@ -82,7 +82,7 @@ ELEVATOR_CFG = ("psi", "phi", "split_min", "ratio_power", "l_lo", "l_hi", "g", "
 """The elevator's configuration: Zhai's psi, phi, split_min, ratio_power; then the input rule's limits
 (:func:`elevator_sway.inputs.input_limits`: l_lo [m], l_hi [m], g [m/s2], rho [kg/m], m_car [kg])."""
 EC_PSI, EC_PHI, EC_SPLIT_MIN, EC_RATIO_POWER, EC_L_LO, EC_L_HI, EC_G, EC_RHO, EC_M_CAR = range(len(ELEVATOR_CFG))
-ELEVATOR_WORK = (("status", 1), ("min_dt", 1), ("n_dt", 1), ("key", 3), ("end", 7))
+ELEVATOR_WORK = (("status", 1), ("min_dt", 1), ("n_dt", 1), ("key", 3), ("end", N_INPUTS))
 """The elevator's work array: step status, smallest Zhai step [s], cached steps, the key (lo, hi, a_min) of a
 missing step, the carried-forward inputs at the step's end."""
 W_STATUS, W_MIN_DT, W_N_DT, W_KEY, W_END, W_SIZE = offsets(ELEVATOR_WORK)
@@ -131,7 +131,7 @@ def elevator_scratch(n: int, n_modes: int) -> dict[str, np.ndarray]:
     ELEVATOR_ARRAYS from "buffers" on)."""
     return {"buffers": np.zeros((ADVANCE_BUFFERS, n)), "shoes_buffer": np.zeros((4, len(SHOE_FIELDS))),
             "phi_up": np.zeros(n_modes), "phi_low": np.zeros(n_modes), "z_cache": np.zeros(Z_CACHE_SIZE),
-            "inp": np.zeros(len(INPUTS)), "coef": np.zeros((2, len(INPUTS))), "inputs": np.zeros((INPUT_ROWS, 7)),
+            "inp": np.zeros(len(INPUTS)), "coef": np.zeros((2, len(INPUTS))), "inputs": np.zeros((INPUT_ROWS, N_INPUTS)),
             "records": np.zeros((1, N_COLS))}
 
 
@@ -193,7 +193,7 @@ def elevator_step(tab, t, h):
     l_lo, l_hi = cfg[EC_L_LO], cfg[EC_L_HI]
     coef = f64_2d(tab, E_COEF)
     c0, c1 = coef[0], coef[1]
-    for j in range(7):
+    for j in range(N_INPUTS):
         offset = reached[j] - u[j] if j < _F else 0.0  # the actuator is held, not blended
         c0[j] = u[j] + offset
         c1[j] = -offset / h
@@ -201,8 +201,8 @@ def elevator_step(tab, t, h):
     c1[_L] += u[_V]
     c1[_V] += u[_A]
     c2_l = 0.5 * u[_A]
-    end = work[W_END:W_END + 7]
-    for j in range(7):
+    end = work[W_END:W_END + N_INPUTS]
+    for j in range(N_INPUTS):
         end[j] = c0[j] + h * c1[j]
     end[_L] = min(max(c0[_L] + h * (c1[_L] + h * c2_l), l_lo), l_hi)
     if not elevator_inputs_ok(end, cfg):  # the carried-forward inputs are monotone over the step
@@ -233,7 +233,7 @@ def elevator_step(tab, t, h):
         m = min(n - k0, inputs.shape[0] - 1)
         for k in range(m + 1):
             tau = (t0 + dt * (k0 + k)) - t
-            for j in range(7):
+            for j in range(N_INPUTS):
                 inputs[k, j] = c0[j] + tau * c1[j]
             inputs[k, _L] = min(max(c0[_L] + tau * (c1[_L] + tau * c2_l), l_lo), l_hi)
         status, _ = advance_in(f64_1d(tab, E_X), f64_1d(tab, E_V), f64_1d(tab, E_A), f64_1d(tab, E_A_PREV), carry,
@@ -248,7 +248,7 @@ def elevator_step(tab, t, h):
         work[W_STATUS] = float(status)
         return DIVERGED
     row = f64_1d(tab, E_ROW)
-    for j in range(7):
+    for j in range(N_INPUTS):
         reached[j] = end[j]
     for j in range(row.size):
         row[j] = records[0, j]
@@ -267,7 +267,7 @@ def elevator_start(tab, t0, first_dt):
                 f64_1d(tab, E_PHI_UP), f64_1d(tab, E_PHI_LOW), f64_1d(tab, E_Z_CACHE), f64_1d(tab, E_ROW))
     reached = f64_1d(tab, E_REACHED)
     u = f64_1d(tab, E_U)
-    for j in range(7):
+    for j in range(N_INPUTS):
         reached[j] = u[j]
     work[W_STATUS] = 0.0
     work[W_MIN_DT] = math.inf
@@ -280,7 +280,7 @@ def elevator_input_rule(tab, which):
     """16 rule + column (:func:`elevator_sway.inputs.input_rule_broken`) for the inputs of entry E_U (``which``
     0) or the carried-forward inputs at the step's end in the work array (1); 0 when every rule holds."""
     cfg = f64_1d(tab, E_CFG)
-    u = f64_1d(tab, E_U) if which == 0 else f64_1d(tab, E_WORK)[W_END:W_END + 7]
+    u = f64_1d(tab, E_U) if which == 0 else f64_1d(tab, E_WORK)[W_END:W_END + N_INPUTS]
     rule, column = input_rule_broken(u, cfg[EC_L_LO], cfg[EC_L_HI], cfg[EC_G], cfg[EC_RHO], cfg[EC_M_CAR])
     return 0 if rule == INPUT_OK else 16 * rule + column
 
