@@ -22,7 +22,7 @@ from .simulate import simulate
 from .solver import DivergenceError, InputError
 
 __all__ = ["main", "parse_sets", "output_stem", "print_summary", "summary_of_result", "summary_of_extremes",
-           "announce_compile"]
+           "announce_compile", "write_plot", "PLOTS"]
 
 
 def did_you_mean(name: str, known) -> str:
@@ -237,19 +237,43 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = experiment(args.experiment, params, **settings)
     apply_sway_files(scenario, params, args)
     stem = output_stem(args.experiment, args.set, args.sway_csv, args.name, args.ground_csv, args.wind_csv)
-    csv_path, png_path = output_paths(args.out, stem)
+    csv_path, png_path = (output_paths(args.out, stem) if args.plot != "none"
+                          else output_paths(args.out, stem, (".csv",)) + [None])
     announce_compile()
     if args.stream or scenario.duration > STREAM_ABOVE:
         return _run_streamed(args, params, scenario, csv_path, png_path)
     result = simulate(scenario, params, progress=not args.quiet)
     result.save_csv(csv_path)
-    result.plot(png_path)
+    write_plot(result, png_path, args.plot)
     print_summary(f"{args.experiment}: {result.scenario.description}",
                   f"simulated {result.time[-1]:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
                   f"{result.real_time_factor:.0f}), dt = {result.dt:.4g} s (stability bound {result.dt_max:.3g} s, "
                   f"{result.dt_limiter})",
-                  *summary_of_result(result), f"wrote {csv_path} and {png_path}")
+                  *summary_of_result(result), _wrote(csv_path, png_path))
     return 0
+
+
+PLOTS = ("fast", "full", "none")
+"""``--plot``: the figure drawn by Pillow (:mod:`.quickplot`, the default), by matplotlib, or none."""
+
+
+def write_plot(result, png_path: Path | None, how: str = "fast", note: str | None = None) -> None:
+    """Write the run's figure to ``png_path`` as ``--plot`` says: ``fast`` (:func:`.quickplot.write_png`, no
+    matplotlib), ``full`` (:func:`.plot.plot_result`, matplotlib's Agg canvas) or ``none`` (nothing)."""
+    if how == "none" or png_path is None:
+        return
+    if how == "full":
+        result.plot(png_path, note=note)
+    elif how == "fast":
+        from .quickplot import write_png
+
+        write_png(result, png_path, note=note)
+    else:
+        raise ParameterError(f"--plot {how!r}: one of {', '.join(PLOTS)}")
+
+
+def _wrote(csv_path: Path, png_path: Path | None, plotted: str = "") -> str:
+    return f"wrote {csv_path}" + ("" if png_path is None else f" and {png_path}{plotted}")
 
 
 DEEP_CONTACT = 1e-3
@@ -272,15 +296,14 @@ def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int
     from .simulate import simulate_to_csv
 
     result = simulate_to_csv(csv_path, scenario, params, progress=not args.quiet)
-    result.plot(png_path)
+    write_plot(result, png_path, args.plot)
     every = max(1, result.rows_written // result.data.shape[0])
     print_summary(f"{args.experiment}: {result.scenario.description} (streamed to disk)",
                   f"simulated {result.scenario.duration:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
                   f"{result.scenario.duration / result.wall_time:.0f}), {result.rows_written} rows; F_lowpass20Hz "
                   "is computed for in-memory runs only",
                   *summary_of_extremes(result.peaks_all),
-                  f"wrote {csv_path} and {png_path} (the plot shows "
-                  f"{'every row' if every == 1 else f'1 row in {every}'})")
+                  _wrote(csv_path, png_path, f" (the plot shows {'every row' if every == 1 else f'1 row in {every}'})"))
     return 0
 
 
@@ -439,6 +462,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     run.add_argument("--output-interval", type=float, help="sample spacing of the CSV [s] (default 0.005)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.add_argument("--plot", choices=PLOTS, default="fast",
+                     help="the PNG: fast (drawn without matplotlib, default), full (matplotlib) or none")
+    run.add_argument("--no-plot", dest="plot", action="store_const", const="none", help="no PNG (--plot none)")
     add_sway_file_arguments(run)
     run.add_argument("--stream", action="store_true",
                      help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")
