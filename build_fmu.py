@@ -14,7 +14,8 @@ Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/*.ssp``; prints what it built.
 
 ``python build_fmu.py --native [--set NAME=VALUE ...]`` builds the native FMUs instead (no Python needed to run
 them; the model's setup frozen for the defaults or the parameters set): ``build/fmu-native/<Name>.fmu``
-(:mod:`elevator_sway.fmu.native`, docs/native-fmu.md).
+with a linux64 binary, and a win64 one when the mingw-w64 cross compiler ``x86_64-w64-mingw32-gcc`` is
+installed (:mod:`elevator_sway.fmu.native`, docs/native-fmu.md).
 """
 from __future__ import annotations
 
@@ -143,7 +144,9 @@ def _native(out: Path, sets: list[str]) -> int:
         print(f"build_fmu.py: error: {e}", file=sys.stderr)
         return 2
     for path in paths:
-        print(f"built {path} ({path.stat().st_size / 1e3:.0f} kB)")
+        with zipfile.ZipFile(path) as z:
+            platforms = sorted({n.split("/")[1] for n in z.namelist() if n.startswith("binaries/")})
+        print(f"built {path} ({path.stat().st_size / 1e3:.0f} kB; {', '.join(platforms)})")
     print(f"built {len(paths)} native FMUs in {time.perf_counter() - t0:.1f} s")
     return 0
 

@@ -9,14 +9,57 @@
  *   5 pairs <source vr> <elevator input vr>: building y_roof, v_roof, then drive l, v, a
  *   <n> then n elevator output value references
  * Initialises building and drive, starts the elevator at their outputs, takes Jacobi steps (every FMU from t
- * with the others' outputs at t, as elevator_sway.fmu.master) and prints, per step, t and the outputs with
- * all digits. First line: "libpython <0|1>" (whether any libpython is mapped into this process).
+ * with the others' outputs at t, as elevator_sway.fmu.master) and prints, per step, t, the elevator's outputs and
+ * the 5 outputs of building and drive it takes as inputs, with all digits. First line: "libpython <0|1>"
+ * (whether any libpython is mapped into this process).
+ *
+ * The same source builds a Windows master (x86_64-w64-mingw32-gcc, run under wine64 by the tests): the binaries
+ * are then .dll paths, loaded with LoadLibrary, and the Python check looks at the process's modules.
  */
-#include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef _WIN32
+#include <windows.h>
+#include <psapi.h>
+#else
+#include <dlfcn.h>
+#endif
 #include "fmi2Functions.h"
+
+#ifdef _WIN32
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
+static const char *load_error(void) { static char b[64]; snprintf(b, sizeof b, "LoadLibrary error %lu", GetLastError()); return b; }
+/* whether a module named python* (python3.dll, python311.dll ...) is loaded into this process */
+static int python_loaded(void)
+{
+    HMODULE mods[1024];
+    DWORD bytes = 0;
+    if (!EnumProcessModules(GetCurrentProcess(), mods, sizeof mods, &bytes)) return -1;
+    for (DWORD i = 0; i < bytes / sizeof(HMODULE); ++i) {
+        char name[MAX_PATH];
+        if (!GetModuleBaseNameA(GetCurrentProcess(), mods[i], name, sizeof name)) continue;
+        for (char *q = name; *q; ++q) if (*q >= 'A' && *q <= 'Z') *q += 32;
+        if (strstr(name, "python")) return 1;
+    }
+    return 0;
+}
+#else
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
+static const char *load_error(void) { return dlerror(); }
+static int python_loaded(void)
+{
+    int has_python = 0;
+    FILE *maps = fopen("/proc/self/maps", "r");
+    char line[8192];
+    while (maps && fgets(line, sizeof line, maps))
+        if (strstr(line, "libpython")) has_python = 1;
+    if (maps) fclose(maps);
+    return maps ? has_python : -1;
+}
+#endif
 
 typedef struct {
     void *lib;
@@ -41,7 +84,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 static void *need(void *lib, const char *name)
 {
-    void *f = dlsym(lib, name);
+    void *f = symbol(lib, name);
     if (!f) { fprintf(stderr, "missing %s\n", name); exit(3); }
     return f;
 }
@@ -49,8 +92,8 @@ static void *need(void *lib, const char *name)
 static void load(fmu_t *f, const char *so, const char *resources, const char *guid, const char *name)
 {
     static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    f->lib = dlopen(so, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) { fprintf(stderr, "%s\n", dlerror()); exit(3); }
+    f->lib = open_library(so);
+    if (!f->lib) { fprintf(stderr, "%s: %s\n", so, load_error()); exit(3); }
     f->instantiate = need(f->lib, "fmi2Instantiate");
     f->setup = need(f->lib, "fmi2SetupExperiment");
     f->enter = need(f->lib, "fmi2EnterInitializationMode");
@@ -101,13 +144,7 @@ int main(int argc, char **argv)
     CHECK(e.set_real(e.c, dst, 5, u));
     CHECK(e.enter(e.c)); CHECK(e.exit_init(e.c));
 
-    int has_python = 0;
-    FILE *maps = fopen("/proc/self/maps", "r");
-    char line[8192];
-    while (maps && fgets(line, sizeof line, maps))
-        if (strstr(line, "libpython")) has_python = 1;
-    if (maps) fclose(maps);
-    printf("libpython %d\n", has_python);
+    printf("libpython %d\n", python_loaded());
 
     for (long k = 0; k < steps; ++k) {
         double t = k * h;
@@ -120,6 +157,7 @@ int main(int argc, char **argv)
         CHECK(d.get_real(d.c, src + 2, 3, u + 2));
         printf("%.17g", (k + 1) * h);
         for (int i = 0; i < n_out; ++i) printf(" %.17g", y[i]);
+        for (int i = 0; i < 5; ++i) printf(" %.17g", u[i]); /* the building's and the drive's outputs at t + h */
         printf("\n");
     }
     e.free_instance(e.c); d.free_instance(d.c); b.free_instance(b.c);

@@ -104,22 +104,41 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
     assert Parameters().rope_length_at_landing(1) in arrays["start.l"].tolist()
 
 
-def _c_host(tmp_path: Path) -> Path:
+def _c_host(tmp_path: Path, platform: str = "linux64") -> Path:
+    """tests/native_host.c compiled for ``platform``: a Linux executable, or a Windows one (mingw-w64)."""
+    from elevator_sway.fmu.native import PLATFORMS
     from elevator_sway.fmu.shim import _fmi_headers
 
-    exe = tmp_path / "native_host"
-    subprocess.run(["gcc", "-O1", "-std=gnu99", "-Wall", "-Werror", f"-I{_fmi_headers()}", "-o", str(exe),
-                    str(ROOT / "tests" / "native_host.c"), "-ldl"], check=True)
+    if platform == "linux64":
+        exe, cmd = tmp_path / "native_host", ["gcc", "-ldl"]
+    else:
+        exe, cmd = tmp_path / "native_host.exe", [PLATFORMS["win64"][1], "-D__USE_MINGW_ANSI_STDIO=1",
+                                                  "-static-libgcc", "-lpsapi"]
+    subprocess.run([cmd[0], "-O1", "-std=gnu99", "-Wall", "-Werror", f"-I{_fmi_headers()}", "-o", str(exe),
+                    str(ROOT / "tests" / "native_host.c"), *cmd[1:]], check=True)
     return exe
 
 
-def _run_c_host(native_dir: Path, tmp_path: Path, steps: int, parked: bool) -> tuple[str, np.ndarray]:
-    exe = _c_host(tmp_path)
+def _windows_path(path: Path) -> str:
+    """A Linux path as Wine sees it: drive Z: is the root folder."""
+    return "Z:" + str(path.resolve()).replace("/", "\\")
+
+
+def _run_c_host(native_dir: Path, tmp_path: Path, steps: int, parked: bool, platform: str = "linux64",
+                wine=None) -> tuple[str, np.ndarray]:
+    """Run the C master on the native FMUs' ``platform`` binaries (win64: under ``wine``) over ``steps`` steps of
+    10 ms; returns its first line and its rows (t, ELEVATOR_OUTPUTS, then _HOST_INPUTS: what the elevator takes
+    from building and drive)."""
+    exe = _c_host(tmp_path, platform)
     parts, names = [], ("BuildingSway", "ElevatorDrive", "ElevatorRopeCarRail")
     for name in names:
         folder = _unpack(native_dir / f"{name}.fmu", tmp_path)
-        parts.append(f"{folder / 'binaries' / 'linux64' / (name + '.so')} {(folder / 'resources').as_uri()} "
-                     f"{_guid(native_dir / f'{name}.fmu')}")
+        guid = _guid(native_dir / f"{name}.fmu")
+        if platform == "linux64":
+            parts.append(f"{folder / 'binaries' / 'linux64' / (name + '.so')} {(folder / 'resources').as_uri()} {guid}")
+        else:  # as a Windows host passes them: a DLL path and a file:///Z:/... URI
+            dll = _windows_path(folder / "binaries" / "win64" / f"{name}.dll")
+            parts.append(f"{dll} file:///{_windows_path(folder / 'resources').replace(chr(92), '/')} {guid}")
     vb, vd, ve = (_variables(native_dir / f"{n}.fmu") for n in names)
     pairs = [(vb["y_roof"], "building.y_roof"), (vb["v_roof"], "building.v_roof"), (vd["l"], "drive.l"),
              (vd["v"], "drive.v"), (vd["a"], "drive.a")]
@@ -127,16 +146,65 @@ def _run_c_host(native_dir: Path, tmp_path: Path, steps: int, parked: bool) -> t
     plan += " ".join(f"{s['vr']} {ve[d]['vr']}" for s, d in pairs) + "\n"
     plan += f"{len(ELEVATOR_OUTPUTS)} " + " ".join(str(ve[n]["vr"]) for n in ELEVATOR_OUTPUTS) + "\n"
     (tmp_path / "plan.txt").write_text(plan)
-    env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}  # no PYTHONHOME, PYTHONPATH, LD_LIBRARY_PATH
-    r = subprocess.run([str(exe), str(tmp_path / "plan.txt")], capture_output=True, text=True, env=env, timeout=120)
+    if platform == "linux64":
+        env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin")}  # no PYTHONHOME, PYTHONPATH, LD_LIBRARY_PATH
+        r = subprocess.run([str(exe), str(tmp_path / "plan.txt")], capture_output=True, text=True, env=env,
+                           timeout=120)
+    else:
+        r = wine([str(exe), _windows_path(tmp_path / "plan.txt")])
     assert r.returncode == 0, r.stderr
     first, *rows = r.stdout.splitlines()
     return first, np.array([[float(x) for x in row.split()] for row in rows])
 
 
+_HOST_INPUTS = ["building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a"]
+
+
+class Wine:
+    """wine64 with a prefix of its own in a temporary folder, no display, no debug output."""
+
+    def __init__(self, wine64: str, prefix: Path):
+        self.wine64 = wine64
+        self.env = {"PATH": os.environ.get("PATH", "/usr/bin:/bin"), "HOME": str(prefix), "WINEPREFIX": str(prefix),
+                    "WINEDEBUG": "-all", "WINEDLLOVERRIDES": "mscoree,mshtml=", "TMPDIR": str(prefix)}
+        server = Path(wine64).with_name("wineserver")
+        self.server = str(server) if server.exists() else shutil.which("wineserver")
+
+    def __call__(self, args: list[str], timeout: float = 600) -> subprocess.CompletedProcess:
+        # the first call creates the prefix (about 5-30 s); a slow machine is given time, never skipped
+        return subprocess.run([self.wine64, *args], capture_output=True, text=True, env=self.env, timeout=timeout)
+
+    def stop(self) -> None:
+        if self.server:
+            subprocess.run([self.server, "-k"], env=self.env, capture_output=True, timeout=60)
+
+
+def _find_wine64() -> str | None:
+    for candidate in (shutil.which("wine64"), "/usr/lib/wine/wine64", "/usr/lib64/wine/wine64"):
+        if candidate and os.access(candidate, os.X_OK):
+            return candidate
+    return None
+
+
+@pytest.fixture(scope="session")
+def wine(tmp_path_factory, native_dir):
+    """A Wine to run the win64 binaries in; skipped (naming what is missing) only if wine64 or the cross compiler
+    is not installed."""
+    wine64 = _find_wine64()
+    if wine64 is None or shutil.which("x86_64-w64-mingw32-gcc") is None:
+        pytest.skip("the win64 test needs wine64 and x86_64-w64-mingw32-gcc (apt-get install wine64 "
+                    "gcc-mingw-w64-x86-64)")
+    w = Wine(wine64, tmp_path_factory.mktemp("wineprefix"))
+    try:
+        yield w
+    finally:
+        w.stop()
+
+
 def test_plain_c_master_without_python_gives_the_fmpy_masters_numbers(native_dir, tmp_path):
     first, rows = _run_c_host(native_dir, tmp_path, 300, parked=False)  # up-5's first 3 s
     assert first == "libpython 0"
+    rows = rows[:, :1 + len(ELEVATOR_OUTPUTS)]
     with Cosimulation("up-5", fmu_dir=native_dir) as c:
         ref = c.advance(300)
     idx = [COLUMNS.index(n) for n in ELEVATOR_OUTPUTS]
@@ -148,6 +216,94 @@ def test_plain_c_master_without_python_gives_the_fmpy_masters_numbers(native_dir
 def _relative(a: np.ndarray, b: np.ndarray) -> float:
     scale = np.maximum(np.abs(b).max(axis=0), 1e-300)
     return float((np.abs(a - b).max(axis=0) / scale).max())
+
+
+
+_HAS_MINGW = shutil.which("x86_64-w64-mingw32-gcc") is not None
+
+
+@pytest.mark.skipif(not _HAS_MINGW, reason="the win64 binaries are built only with x86_64-w64-mingw32-gcc "
+                                           "(apt-get install gcc-mingw-w64-x86-64)")
+def test_win64_dlls_import_kernel32_and_msvcrt_only_and_export_fmi2(native_dir, tmp_path):
+    from elevator_sway.fmu.native import ALLOWED_WIN64_IMPORTS, WIN64_TESTED, dll_exports, dll_imports
+
+    for name in NATIVE_FMUS:
+        folder = _unpack(native_dir / f"{name}.fmu", tmp_path)
+        dll = folder / "binaries" / "win64" / f"{name}.dll"
+        imports = dll_imports(dll)
+        assert "kernel32.dll" in imports and imports["msvcrt.dll"], imports  # the parse found the tables
+        assert set(imports) <= ALLOWED_WIN64_IMPORTS, imports
+        functions = [f for fs in imports.values() for f in fs]
+        assert not [f for f in functions if f.startswith(("Py", "_Py", "NRT_", "numba"))]
+        exports = dll_exports(dll)
+        assert "fmi2Instantiate" in exports and "fmi2DoStep" in exports
+        assert all(e.startswith("fmi2") for e in exports), exports
+        md = (folder / "modelDescription.xml").read_text()
+        assert 'platform="linux64 win64"' in md and f'tested="{WIN64_TESTED}"' in md and WIN64_TESTED in md
+
+
+def _wine_against_linux(native_dir, tmp_path, wine, steps: int, parked: bool) -> tuple[np.ndarray, np.ndarray]:
+    first_w, rows_w = _run_c_host(native_dir, tmp_path / "win64", steps, parked, "win64", wine)
+    first_l, rows_l = _run_c_host(native_dir, tmp_path / "linux64", steps, parked)
+    assert first_w == first_l == "libpython 0"
+    assert rows_w.shape == rows_l.shape == (steps, 1 + len(ELEVATOR_OUTPUTS) + len(_HOST_INPUTS))
+    return rows_w, rows_l
+
+
+def test_win64_dlls_under_wine_give_the_linux_numbers(native_dir, tmp_path, wine):
+    """The C master built for Windows runs the win64 DLLs under wine64: up-5's first 3 s equal the Linux
+    binaries' to 1e-9 relative (of each column's peak); bit identity is not asserted (the DLL's sin and cos
+    are mingw-w64's, not glibc's)."""
+    (tmp_path / "win64").mkdir()
+    (tmp_path / "linux64").mkdir()
+    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 300, parked=False)
+    assert np.array_equal(rows_w[:, 0], rows_l[:, 0])
+    assert _relative(rows_w[:, 1:], rows_l[:, 1:]) <= 1e-9
+    assert np.abs(rows_l[:, 1 + ELEVATOR_OUTPUTS.index("rope.y_mid")]).max() > 0  # the rope swung
+
+
+@pytest.mark.slow
+def test_win64_under_wine_stationary_bottom_over_the_whole_run(native_dir, tmp_path, wine):
+    (tmp_path / "win64").mkdir()
+    (tmp_path / "linux64").mkdir()
+    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 12000, parked=True)
+    assert _relative(rows_w[:, 1:], rows_l[:, 1:]) <= 1e-9
+    with Cosimulation("stationary-bottom", fmu_dir=native_dir) as c:  # the C master is the fmpy master
+        ref = c.advance(12000)
+    assert np.array_equal(rows_l[:, 1:1 + len(ELEVATOR_OUTPUTS)],
+                          ref[:, [COLUMNS.index(n) for n in ELEVATOR_OUTPUTS]])
+
+
+@pytest.mark.slow
+def test_win64_under_wine_up5_over_the_whole_run(native_dir, tmp_path, wine):
+    """up-5 (46 s): the building's outputs differ by at most an ulp (mingw-w64's x87 sin and cos against
+    glibc's, near the zero crossings); the elevator agrees to 1e-9 relative over the first 30 s (measured: to
+    1e-12 up to 31.7 s, 1e-9 up to 39.3 s); then the moving car's shoe and plate contacts amplify that ulp, as
+    they amplify any: the library's own up-5 with A_roof one ulp larger differs by 1.6e-5 relative
+    (docs/native-fmu.md). The peaks of every output agree to 1e-4 (measured: 3.5e-6)."""
+    (tmp_path / "win64").mkdir()
+    (tmp_path / "linux64").mkdir()
+    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 4600, parked=False)
+    n = 1 + len(ELEVATOR_OUTPUTS)
+    assert _relative(rows_w[:, n:n + 2], rows_l[:, n:n + 2]) <= 4.5e-16  # building.y_roof, v_roof: an ulp
+    assert np.array_equal(rows_w[:, n + 2:], rows_l[:, n + 2:])  # the drive: no libm, bit-identical
+    assert _relative(rows_w[:3000, 1:n], rows_l[:3000, 1:n]) <= 1e-9
+    peaks_w, peaks_l = np.abs(rows_w[:, 1:n]).max(axis=0), np.abs(rows_l[:, 1:n]).max(axis=0)
+    assert (np.abs(peaks_w - peaks_l) <= 1e-4 * np.maximum(peaks_l, 1e-300)).all()
+
+
+@pytest.mark.slow
+def test_the_library_amplifies_an_ulp_in_up5_as_the_win64_run_does():
+    """Why the win64 up-5 run is compared to 1e-9 over 30 s only: the library itself, with A_roof one ulp larger,
+    leaves 1e-9 relative (measured: 1.6e-5 of a column's peak), while the parked run stays within it."""
+    from elevator_sway.simulate import simulate
+
+    p0 = Parameters()
+    p1 = Parameters(A_roof=math.nextafter(p0.A_roof, 1.0))
+    moving = [np.asarray(simulate("up-5", p).data) for p in (p0, p1)]
+    parked = [np.asarray(simulate("stationary-bottom", p).data) for p in (p0, p1)]
+    assert _relative(moving[1], moving[0]) > 1e-9
+    assert _relative(parked[1], parked[0]) < 1e-9
 
 
 def test_native_equals_the_pythonfmu_cosimulation_short(native_dir, fmu_dir):

@@ -17,6 +17,12 @@
 #include <string.h>
 #include "fmi2Functions.h"
 
+#ifdef _WIN32 /* mingw-w64: only the fmi2* functions are exported (FMI2_Export is __declspec(dllexport)) */
+#define ES_HIDDEN
+#else         /* gcc -fvisibility=hidden: the same */
+#define ES_HIDDEN __attribute__((visibility("hidden")))
+#endif
+
 typedef struct {
     unsigned vr;
     char type;      /* 'R', 'I', 'B' */
@@ -56,7 +62,13 @@ int es_rule_ElevatorRopeCarRail(int64_t *table, double a, double b);
 /* numba's reference counting stays in the compiled code (NRT_decref on every array view), but every array the
  * kernels see is a view without a memory owner (meminfo NULL) and the kernels allocate nothing, so its
  * destructor call is never reached; defined here so that the binary needs no numba runtime. */
-__attribute__((visibility("hidden"))) void NRT_MemInfo_call_dtor(void *meminfo) { (void)meminfo; abort(); }
+ES_HIDDEN void NRT_MemInfo_call_dtor(void *meminfo) { (void)meminfo; abort(); }
+
+#ifdef _WIN32
+/* The building's kernel calls sincos (LLVM joins sin and cos of one argument), which the Windows C runtime
+ * lacks: the two calls it stands for. */
+void sincos(double x, double *s, double *c) { *s = sin(x); *c = cos(x); }
+#endif
 
 /* ---- the frozen arrays ---------------------------------------------------------------------------------- */
 typedef struct {
@@ -197,14 +209,46 @@ __attribute__((unused)) static double *extra(es_instance *c, const char *name, i
     return NULL;
 }
 
+/* The file path of resources/<file> from the resourceLocation URI: file:///abs/path, file:/abs/path or
+ * file://localhost/abs/path, percent escapes decoded; on Windows file:///C:/dir gives C:/dir. A location that is
+ * no URI is taken as a folder. */
+static int hex_digit(char ch)
+{
+    if (ch >= '0' && ch <= '9') return ch - '0';
+    if (ch >= 'a' && ch <= 'f') return ch - 'a' + 10;
+    if (ch >= 'A' && ch <= 'F') return ch - 'A' + 10;
+    return -1;
+}
+
+static void resource_path(char *out, size_t size, const char *location, const char *file)
+{
+    const char *loc = location ? location : "";
+    char folder[4096];
+    size_t j = 0;
+    if (!strncmp(loc, "file:", 5)) {
+        loc += 5;
+        if (!strncmp(loc, "//localhost/", 12)) loc += 11;
+        else if (!strncmp(loc, "///", 3)) loc += 2;
+#ifdef _WIN32
+        if (loc[0] == '/' && loc[1] && loc[2] == ':') ++loc; /* /C:/dir */
+#endif
+        for (; *loc && j + 1 < sizeof folder; ++loc) {
+            int hi = loc[0] == '%' ? hex_digit(loc[1]) : -1, lo = hi >= 0 ? hex_digit(loc[2]) : -1;
+            if (lo >= 0) { folder[j++] = (char)(16 * hi + lo); loc += 2; }
+            else folder[j++] = *loc;
+        }
+    } else {
+        for (; *loc && j + 1 < sizeof folder; ++loc) folder[j++] = *loc;
+    }
+    folder[j] = 0;
+    snprintf(out, size, "%s%s%s", folder, (j && folder[j - 1] != '/' && folder[j - 1] != '\\') ? "/" : "", file);
+}
+
 /* Read resources/native.bin: 0 and a logged message if it is missing or corrupt. */
 static int load_resources(es_instance *c, const char *location)
 {
     char path[4096];
-    const char *loc = location ? location : "";
-    if (!strncmp(loc, "file://", 7)) loc += 7;
-    if (!strncmp(loc, "localhost/", 10)) loc += 9;
-    snprintf(path, sizeof path, "%s%s" "native.bin", loc, (*loc && loc[strlen(loc) - 1] == '/') ? "" : "/");
+    resource_path(path, sizeof path, location, "native.bin");
     FILE *f = fopen(path, "rb");
     if (!f) { logf_(c, fmi2Error, "logStatusError", "%s: cannot open the frozen model %s (resourceLocation %s)", NAME, path, location ? location : "(none)"); return 0; }
     unsigned char head[24];
@@ -298,10 +342,7 @@ static int read_start_values(es_instance *c, const char *location)
 {
     for (int i = 0; i < N_VARIABLES; ++i) c->starts[i] = VARIABLES[i].start;
     char path[4096];
-    const char *loc = location ? location : "";
-    if (!strncmp(loc, "file://", 7)) loc += 7;
-    if (!strncmp(loc, "localhost/", 10)) loc += 9;
-    snprintf(path, sizeof path, "%s%s" "start_values.json", loc, (*loc && loc[strlen(loc) - 1] == '/') ? "" : "/");
+    resource_path(path, sizeof path, location, "start_values.json");
     FILE *f = fopen(path, "rb");
     if (!f) return 1;
     char text[65536];

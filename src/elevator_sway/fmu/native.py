@@ -1,6 +1,8 @@
 """Native FMUs: the FMUs' compiled kernels, built ahead of time into plain binaries that need no Python.
 
-``python build_fmu.py --native [--set NAME=VALUE ...]`` writes ``build/fmu-native/<Name>.fmu`` for linux64:
+``python build_fmu.py --native [--set NAME=VALUE ...]`` writes ``build/fmu-native/<Name>.fmu`` for linux64, and
+for win64 too when the mingw-w64 cross compiler is installed (the same steps with the x86_64-pc-windows-gnu
+triple and ``x86_64-w64-mingw32-gcc``; the DLL's imports checked against KERNEL32 and msvcrt; tested under Wine):
 
 1. The kernels of :mod:`elevator_sway.fmu.kernels` (the same functions the pythonfmu FMUs' fast path runs)
    are compiled by numba in a fresh process, with an empty numba cache (cached kernels cannot be inspected)
@@ -36,7 +38,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["NATIVE_CPU", "NATIVE_FMUS", "build_native", "frozen_parameters", "undefined_symbols",
-           "ALLOWED_UNDEFINED", "read_resources", "RESOURCE_FILE", "MAX_SPAN_CELLS"]
+           "ALLOWED_UNDEFINED", "read_resources", "RESOURCE_FILE", "MAX_SPAN_CELLS", "PLATFORMS",
+           "available_platforms", "dll_imports", "dll_exports", "ALLOWED_WIN64_IMPORTS", "WIN64_TESTED"]
 
 NATIVE_CPU = "x86-64-v3"
 """The CPU target of the native binaries (and of numba's IR for them): x86-64 with AVX2 and FMA."""
@@ -402,12 +405,13 @@ def _header(name: str, guid: str, variables: list[dict], constants: dict) -> str
 
 
 def _model_description(name: str, cls, slave, variables: list[dict], guid: str, frozen: dict, note: str,
-                       cpu: str) -> bytes:
+                       cpu: str, platforms=("linux64",)) -> bytes:
     from .model_description import complete_model_description
 
     root = ET.Element("fmiModelDescription", fmiVersion="2.0", modelName=name, guid=guid,
                       description=f"{cls.description}. {note}", author="elevator-sway",
-                      generationTool="elevator-sway native build (numba + llvmlite + gcc)",
+                      generationTool="elevator-sway native build (numba + llvmlite + gcc"
+                      + (", mingw-w64" if "win64" in platforms else "") + ")",
                       variableNamingConvention="structured")
     ET.SubElement(root, "CoSimulation", modelIdentifier=name, needsExecutionTool="false",
                   canHandleVariableCommunicationStepSize="true", canInterpolateInputs="false",
@@ -422,7 +426,9 @@ def _model_description(name: str, cls, slave, variables: list[dict], guid: str, 
                   stepSize=repr(float(de.step_size)))
     va = ET.SubElement(root, "VendorAnnotations")
     tool = ET.SubElement(va, "Tool", name="elevator-sway-native")
-    build = ET.SubElement(tool, "NativeBuild", cpu=cpu, platform="linux64")
+    build = ET.SubElement(tool, "NativeBuild", cpu=cpu, platform=" ".join(platforms))
+    for p in platforms:
+        ET.SubElement(build, "Platform", name=p, tested=WIN64_TESTED if p == "win64" else "on Linux")
     for k, v in frozen.items():
         ET.SubElement(build, "Frozen", name=k, value=repr(v))
     mv = ET.SubElement(root, "ModelVariables")
@@ -450,24 +456,117 @@ def _model_description(name: str, cls, slave, variables: list[dict], guid: str, 
 
 
 # ---- 5. the build ------------------------------------------------------------------------------------------
-def _gcc(c_file: Path, header: Path, obj: Path, out: Path) -> None:
+PLATFORMS = {
+    # FMI platform: (LLVM triple, C compiler, binary suffix, compiler flags)
+    "linux64": ("x86_64-unknown-linux-gnu", "gcc", ".so", ["-fPIC", "-fvisibility=hidden"]),
+    "win64": ("x86_64-pc-windows-gnu", "x86_64-w64-mingw32-gcc", ".dll",
+              # mingw's own printf family (C99 formatting, as glibc: the messages read the same); sin and cos
+              # not joined into sincos (native.c's sincos shim would call itself); libgcc (the stack probe
+              # ___chkstk_ms) linked in; stripped; no time stamp (the same DLL from the same sources)
+              ["-D__USE_MINGW_ANSI_STDIO=1", "-fno-builtin-sin", "-fno-builtin-cos", "-static-libgcc", "-s",
+               "-Wl,--no-insert-timestamp"]),
+}
+"""The platforms a native FMU can carry: linux64 always, win64 when the mingw-w64 cross compiler is installed
+(``apt-get install gcc-mingw-w64-x86-64``); the win64 DLL is tested under Wine (wine64), not on Windows."""
+WIN64_TESTED = "tested under Wine (wine64), not on Windows"
+ALLOWED_WIN64_IMPORTS = frozenset({"kernel32.dll", "msvcrt.dll"})
+"""DLLs a win64 binary may import (case-insensitive): the Windows kernel and the C runtime."""
+
+
+def dll_imports(path: str | os.PathLike) -> dict[str, list[str]]:
+    """The DLLs a Windows binary imports and the functions it takes from each (``objdump -p``), DLL names in
+    lower case."""
+    out = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(path)], capture_output=True, text=True,
+                         check=True).stdout
+    imports: dict[str, list[str]] = {}
+    current = None
+    for line in out.splitlines():
+        text = line.strip()
+        if text.startswith("DLL Name:"):
+            current = text.split(":", 1)[1].strip().lower()
+            imports[current] = []
+        elif current is not None and not text:
+            current = None
+        elif current is not None and len(text.split()) == 3 and all(_is_hex(x) for x in text.split()[:2]):
+            imports[current].append(text.split()[-1])  # vma  hint  name
+    return imports
+
+
+def _is_hex(text: str) -> bool:
+    try:
+        int(text, 16)
+    except ValueError:
+        return False
+    return True
+
+
+def dll_exports(path: str | os.PathLike) -> list[str]:
+    """The names a Windows DLL exports (``objdump -p``'s name pointer table)."""
+    out = subprocess.run(["x86_64-w64-mingw32-objdump", "-p", str(path)], capture_output=True, text=True,
+                         check=True).stdout
+    names, inside = [], False
+    for line in out.splitlines():
+        if "[Ordinal/Name Pointer] Table" in line:
+            inside = True
+        elif inside and line.strip().startswith("["):
+            names.append(line.split()[-1])
+        elif inside and line.strip() and not line.startswith("\t"):
+            inside = bool(line.strip().startswith("["))
+    return names
+
+
+def available_platforms() -> list[str]:
+    """The platforms this machine can build: linux64 (gcc), and win64 when x86_64-w64-mingw32-gcc is found."""
+    return [p for p, (_, cc, _, _) in PLATFORMS.items() if shutil.which(cc) is not None]
+
+
+def _link(platform: str, c_file: Path, header: Path, obj: Path, out: Path) -> None:
+    """Link the kernels' object with the C wrapper into ``out`` (a .so or a .dll)."""
     from .shim import _fmi_headers
 
-    cmd = ["gcc", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-std=gnu99", "-Wall", "-Werror",
+    _, cc, _, flags = PLATFORMS[platform]
+    cmd = [cc, "-O2", "-shared", "-std=gnu99", "-Wall", "-Werror", *flags,
            f"-I{_fmi_headers()}", f'-DES_HEADER="{header}"', "-o", str(out),
-           str(c_file), str(obj), "-lm"]
+           str(c_file), str(obj)] + (["-lm"] if platform == "linux64" else [])
     r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
-        raise RuntimeError(f"gcc failed ({' '.join(cmd)}):\n{r.stderr[-3000:]}")
+        raise RuntimeError(f"{cc} failed ({' '.join(cmd)}):\n{r.stderr[-3000:]}")
+
+
+def check_binary(platform: str, path: Path) -> None:
+    """Raise RuntimeError if a binary needs anything outside the C library and libm (linux64: ``nm -u``), or
+    outside KERNEL32 and msvcrt (win64: the import table), or if a win64 DLL exports anything but fmi2*."""
+    if platform == "linux64":
+        bad = [s for s in undefined_symbols(path) if s not in ALLOWED_UNDEFINED]
+        if bad:
+            raise RuntimeError(f"{path.name} needs symbols outside libc/libm: {bad}")
+        return
+    bad = sorted(set(dll_imports(path)) - ALLOWED_WIN64_IMPORTS)
+    if bad:
+        raise RuntimeError(f"{path.name} imports DLLs outside KERNEL32/msvcrt: {bad}")
+    extra = [n for n in dll_exports(path) if not n.startswith("fmi2")]
+    if extra:
+        raise RuntimeError(f"{path.name} exports more than the fmi2 functions: {extra}")
 
 
 def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = NATIVE_CPU,
-                 log=print, ir_folder: Path | None = None) -> list[Path]:
+                 log=print, ir_folder: Path | None = None, platforms=None) -> list[Path]:
     """Build the three native FMUs into ``out`` for the parameters ``settings`` ({name: text}, applied to the
-    defaults); returns their paths. Raises ParameterError or ValueError (the library's message) for settings
-    the setup refuses, RuntimeError when a compiler step fails."""
+    defaults), with a binary for each of ``platforms`` (default :func:`available_platforms`: linux64, and win64
+    when the mingw-w64 cross compiler is installed); returns their paths. Raises ParameterError or ValueError
+    (the library's message) for settings the setup refuses, RuntimeError when a compiler step fails or a binary
+    needs more than the C library (:func:`check_binary`)."""
     if shutil.which("gcc") is None:
         raise RuntimeError("the native build needs gcc (apt-get install gcc)")
+    platforms = available_platforms() if platforms is None else list(platforms)
+    for p in platforms:
+        if p not in PLATFORMS or shutil.which(PLATFORMS[p][1]) is None:
+            raise RuntimeError(f"cannot build platform {p}: " + (f"{PLATFORMS[p][1]} not found" if p in PLATFORMS
+                               else f"not one of {', '.join(PLATFORMS)}"))
+    if "linux64" not in platforms:
+        raise RuntimeError("the native build always includes linux64")
+    log("platforms: " + ", ".join(platforms) + ("" if "win64" in platforms else
+        " (win64 not built: x86_64-w64-mingw32-gcc not found; apt-get install gcc-mingw-w64-x86-64)"))
     params = frozen_parameters(settings)
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -546,20 +645,26 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
             identity = json.dumps([name, params.as_dict(), cpu], sort_keys=True)
             guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"elevator-sway-native/{identity}"))
             variables = _variables(name, slave, frozen, settable, bound)
-            obj = folder / f"{name}.o"
-            obj.write_bytes(compile_object(folder, name, cpu))
             header = folder / f"{name}.h"
             header.write_text(_header(name, guid, variables, constants))
-            so = folder / f"{name}.so"
-            _gcc(_ROOT / "native.c", header, obj, so)
-            bad = [s for s in undefined_symbols(so) if s not in ALLOWED_UNDEFINED]
-            if bad:
-                raise RuntimeError(f"{name}.so needs symbols outside libc/libm: {bad}")
-            md = _model_description(name, cls, slave, variables, guid, frozen, note, cpu)
+            binaries = {}
+            for platform in platforms:
+                triple, _, suffix, _ = PLATFORMS[platform]
+                obj = folder / f"{name}.{platform}.o"
+                obj.write_bytes(compile_object(folder, name, cpu, triple=triple))
+                binary = folder / platform / f"{name}{suffix}"
+                binary.parent.mkdir(exist_ok=True)
+                _link(platform, _ROOT / "native.c", header, obj, binary)
+                check_binary(platform, binary)
+                binaries[platform] = binary
+            if "win64" in platforms:
+                note += f"; the win64 binary is {WIN64_TESTED}"
+            md = _model_description(name, cls, slave, variables, guid, frozen, note, cpu, platforms)
             target = out / f"{name}.fmu"
             with zipfile.ZipFile(target, "w", compression=zipfile.ZIP_DEFLATED) as z:
                 z.writestr("modelDescription.xml", md)
-                z.write(so, f"binaries/linux64/{name}.so")
+                for platform, binary in binaries.items():
+                    z.write(binary, f"binaries/{platform}/{binary.name}")
                 z.writestr(f"resources/{RESOURCE_FILE}", write_resources(arrays))
             paths.append(target)
     return paths
