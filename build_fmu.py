@@ -1,14 +1,14 @@
-"""Build the three FMUs and the SSP: ``python build_fmu.py [--out build]``.
+"""Build the four FMUs and the SSPs: ``python build_fmu.py [--out build]`` (``--native``: the native FMUs).
 
-1. pythonfmu builds each adapter in ``fmu_src/`` (ElevatorRopeCarRail, BuildingSway, ElevatorDrive) with the
-   library ``src/elevator_sway`` and ``fmu_src/requirements.txt`` in its resources.
+1. pythonfmu builds each adapter in ``fmu_src/`` (ElevatorRopeCarRail, BuildingSway, ElevatorDrive,
+   SwayOperation) with the library ``src/elevator_sway`` and ``fmu_src/requirements.txt`` in its resources.
 2. modelDescription.xml is completed (units, ranges, ModelStructure, state flags):
    :mod:`elevator_sway.fmu.model_description`.
 3. A C shim goes in front of the Linux binary (libpython for C/C++ hosts, fmi2Error on failure):
    :mod:`elevator_sway.fmu.shim`.
-4. The SSPs connect the three FMUs, one experiment each (:mod:`elevator_sway.fmu.ssp`):
+4. The SSPs connect the first three FMUs, one experiment each (:mod:`elevator_sway.fmu.ssp`):
    ``build/ssp/ElevatorInBuilding.ssp`` is the default experiment, stationary-bottom, and
-   ``build/ssp/<experiment>.ssp`` each named experiment.
+   ``build/ssp/<experiment>.ssp`` each named experiment; ``ElevatorInBuildingOperated.ssp`` connects all four.
 
 Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/*.ssp``; prints what it built.
 
