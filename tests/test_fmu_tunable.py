@@ -52,7 +52,7 @@ def test_a_tunable_change_through_the_fmu_is_the_components_continuation(fmu_dir
 
 @pytest.mark.parametrize("change", [{"n_rope_segments": 400}, {"n_rail_modes": 100}])
 def test_a_new_discretisation_mid_run_continues_the_motion(fmu_dir, change):
-    # the defaults are converged (README, Numerics): re-sampling the rope or projecting the rails onto fewer
+    # the defaults are converged (docs/numerics.md): re-sampling the rope or projecting the rails onto fewer
     # modes mid-run must carry the motion on, not restart or kick it
     base = _run(fmu_dir, None)
     new = _run(fmu_dir, change)

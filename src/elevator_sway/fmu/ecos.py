@@ -1,6 +1,6 @@
 """Run the SSP in Ecos, the independent C++ co-simulation engine (PyPI ``ecospy``), from Python or a shell.
 
-Recipe (also in the README): ``apt-get install libtbb12``; ``pip install ecospy``; the wheel ships its
+Recipe (also in docs/cosimulation.md): ``apt-get install libtbb12``; ``pip install ecospy``; the wheel ships its
 ``ecos`` binary without the executable bit, which :func:`ecos_executable` sets. Ecos is a C++ host, so the
 FMUs' shim loads libpython itself (no LD_PRELOAD needed). Ecos needs ``--stopTime`` (it ignores the SSD's
 default experiment) and at least 10 steps, writes ``<ssp stem>.csv`` into its working folder with 6 decimals,
