@@ -98,7 +98,7 @@ def open_fmu(path: Path, instance: str):
     with zipfile.ZipFile(path) as z:
         z.extractall(folder)
     md = ET.parse(folder / "modelDescription.xml").getroot()
-    kinds = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int}
+    kinds = {"Real": ctypes.c_double, "Integer": ctypes.c_int, "Boolean": ctypes.c_int, "String": ctypes.c_char_p}
     variables = {sv.get("name"): (int(sv.get("valueReference")), next(ch.tag for ch in sv if ch.tag in kinds))
                  for sv in md.iter("ScalarVariable")}
     name = md.find("CoSimulation").get("modelIdentifier")
@@ -109,7 +109,7 @@ def open_fmu(path: Path, instance: str):
     lib.fmi2SetupExperiment.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_double,
                                         ctypes.c_int, ctypes.c_double]
     lib.fmi2DoStep.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
-    for f in ("fmi2SetReal", "fmi2GetReal", "fmi2SetInteger", "fmi2SetBoolean"):
+    for f in ("fmi2SetReal", "fmi2GetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"):
         getattr(lib, f).argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
     for f in ("fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2FreeInstance"):
         getattr(lib, f).argtypes = [ctypes.c_void_p]
@@ -143,6 +143,7 @@ def cosimulate_ssp(ssp: Path, stop: float, out: Path, h: float = 0.01) -> None:
                 vr, kind = variables[p.get("name")]
                 text = p[0].get("value")
                 value = (ctypes.c_double(float(text)) if kind == "Real" else
+                         ctypes.c_char_p(text.encode()) if kind == "String" else
                          ctypes.c_int(text in ("true", "1")) if kind == "Boolean" else ctypes.c_int(int(text)))
                 check(getattr(lib, f"fmi2Set{kind}")(c, ctypes.byref(ctypes.c_uint(vr)), 1, ctypes.byref(value)),
                       f"setting {p.get('name')}")
@@ -165,17 +166,27 @@ def cosimulate_ssp(ssp: Path, stop: float, out: Path, h: float = 0.01) -> None:
             assert lib.fmi2SetReal(c, vrs, len(names), buf) <= 1, f"{name}: setting inputs: {messages[-3:]}"
         return write
 
-    sources = [(a, o) for a, o, _, _ in connections]
-    inputs = [i for _, _, _, i in connections]
-    for name in ("building", "drive"):
+    # the sources (no input connected) leave initialisation first, then every other component with its inputs
+    # set from the outputs it is connected to; each step sets every connected input from the outputs at t
+    sinks = {b for _, _, b, _ in connections}
+    order = [n for n in fmus if n not in sinks] + [n for n in fmus if n in sinks and n != "elevator"] + ["elevator"]
+    feeds = {b: ([reals(a, [o]) for a, o, bb, _ in connections if bb == b],
+                 writer(b, [i for _, _, bb, i in connections if bb == b])) for b in sinks}
+
+    def transfer(b):
+        reads, write = feeds[b]
+        values = [r()[0] for r in reads]
+        write(values)
+        return values
+
+    for name in order:
+        if name in feeds:
+            transfer(name)
         lib, c, _ = fmus[name]
         assert lib.fmi2ExitInitializationMode(c) <= 1, f"{name}: initialisation: {messages[-3:]}"
-    read_sources = [reals(a, [o]) for a, o in sources]
-    write_inputs = writer("elevator", inputs)
-    u = [r()[0] for r in read_sources]
-    write_inputs(u)
+    inputs = [i for _, _, b, i in connections if b == "elevator"]
+    u = [r()[0] for r in feeds["elevator"][0]]
     lib, c, variables = fmus["elevator"]
-    assert lib.fmi2ExitInitializationMode(c) <= 1, f"elevator: initialisation: {messages[-3:]}"
     outputs = [n for n, (vr, kind) in variables.items() if kind == "Real" and n.split(".")[0] in
                ("rope", "car", "shoe", "plate", "solver") and n != "solver.dt"]
     read_out = reals("elevator", outputs)
@@ -188,11 +199,12 @@ def cosimulate_ssp(ssp: Path, stop: float, out: Path, h: float = 0.01) -> None:
             if k == n_steps:
                 break
             t = k * h
-            write_inputs(u)
-            for name in ("building", "drive", "elevator"):
+            for b in sinks:  # (Jacobi: every input from the outputs at t, before any step)
+                transfer(b)
+            for name in order:
                 lib, c, _ = fmus[name]
                 assert lib.fmi2DoStep(c, t, h, 1) <= 1, f"{name}: doStep at t = {t}: {messages[-3:]}"
-            u = [r()[0] for r in read_sources]
+            u = [r()[0] for r in feeds["elevator"][0]]
     for lib, c, _ in fmus.values():
         lib.fmi2Terminate(c)
         lib.fmi2FreeInstance(c)

@@ -239,7 +239,7 @@ def test_parameter_set_parses_values():
     (b'<ssv:Parameter name="k_sr"><ssv:Real/></ssv:Parameter>', r"line 4: parameter 'k_sr': ssv:Real has no value"),
     (b'<ssv:Parameter name="k_sr"><ssv:Real value="1"/></ssv:Parameter>\n'
      b'<ssv:Parameter name="k_sr"><ssv:Real value="2"/></ssv:Parameter>', r"'k_sr' is given twice"),
-    (b'<ssv:Parameter name="s"><ssv:String value="x"/></ssv:Parameter>', r"ssv:String is not supported"),
+    (b'<ssv:Parameter name="s"><ssv:Enumeration value="x"/></ssv:Parameter>', r"ssv:Enumeration is not supported"),
     (b'<ssv:Parameter name="k_sr"><ssv:Real value="1">', r"line \d+, column \d+: malformed XML"),
 ])
 def test_malformed_parameter_set_is_refused_naming_line_and_element(body, message):

@@ -22,7 +22,8 @@ from elevator_sway.parameters import Parameters
 from elevator_sway.solver import COLUMNS
 
 pytest.importorskip("fmpy")
-DURATION = {"stationary-bottom": 3.0, "up-5": 8.0}  # up-5 starts moving at t = 5 s
+DURATION = {"stationary-bottom": 3.0, "up-5": 8.0,  # up-5 starts moving at t = 5 s
+            "quake-down-5-operated": 18.0}  # four FMUs, the ground record in BuildingSway's resources; trips at 15.7 s
 SSD = NS["ssd"]
 
 
@@ -38,11 +39,12 @@ def _starts(fmu: bytes) -> dict[str, float | int | bool]:
         if typ.get("start") is not None:
             text = typ.get("start")
             out[sv.get("name")] = (text == "true" if typ.tag == "Boolean" else int(text) if typ.tag == "Integer"
-                                   else float(text))
+                                   else text if typ.tag == "String" else float(text))
     return out
 
 
-@pytest.mark.parametrize("name", [None, "stationary-bottom", "stationary-middle", "up-5", "down-5"])
+@pytest.mark.parametrize("name", [None, "stationary-bottom", "stationary-middle", "up-5", "down-5",
+                                  "quake-down-5-operated"])
 def test_an_ssp_holds_one_experiment_in_every_reading(built, name):
     exp = name or "stationary-bottom"
     want = experiment_parameters(exp)
@@ -62,10 +64,10 @@ def test_an_ssp_holds_one_experiment_in_every_reading(built, name):
             shipped = zipfile.ZipFile(io.BytesIO(fmu)).namelist()
             assert ("resources/start_values.json" in shipped) == any(base[k] != v for k, v in values.items())
             assert exp != "stationary-bottom" or "resources/start_values.json" not in shipped
-    with_fmus = [n for n in experiment_names() if EXPERIMENTS[n].has_fmu_equivalent]  # (not the quake ones)
-    assert len(with_fmus) == 25
+    three = [n for n in experiment_names() if EXPERIMENTS[n].has_fmu_equivalent]  # (not the quake ones)
+    assert len(three) == 25 and len(experiment_names()) == 27  # every named experiment has its SSP
     assert sorted(p.stem for p in (built / "ssp").glob("*.ssp")) == sorted(
-        with_fmus + ["ElevatorInBuilding", "ElevatorInBuildingOperated"])
+        experiment_names() + ["ElevatorInBuilding", "ElevatorInBuildingOperated"])
 
 
 def test_the_bare_fmus_are_the_default_experiment(fmu_dir):
@@ -139,7 +141,7 @@ def _capi(built, name, tmp_path, duration):
     return {h: data[:, i] for i, h in enumerate(header)}, 0.0  # all digits, the same arithmetic
 
 
-@pytest.mark.parametrize("name", [None, "up-5"], ids=["default", "up-5"])
+@pytest.mark.parametrize("name", [None, "up-5", "quake-down-5-operated"], ids=["default", "up-5", "quake-operated"])
 @pytest.mark.parametrize("master", [_fmpy, _ecos, _libcosim, _capi], ids=["fmpy", "ecos", "libcosim", "capi"])
 def test_every_master_gives_the_fmpy_masters_numbers(built, tmp_path, master, name):
     ref = cosimulate(name or "stationary-bottom", duration=DURATION[name or "stationary-bottom"],
@@ -150,7 +152,7 @@ def test_every_master_gives_the_fmpy_masters_numbers(built, tmp_path, master, na
         scale = max(1.0, np.abs(ref[col]).max())
         assert np.allclose(out[col], ref[col], rtol=0, atol=tol * scale), (col, np.abs(out[col] - ref[col]).max())
     moved = np.ptp(ref["drive.l"])
-    assert (moved > 1.0) if name == "up-5" else (moved == 0.0)
+    assert (moved > 1.0) if name in ("up-5", "quake-down-5-operated") else (moved == 0.0)
     assert np.abs(ref["rope.y_mid"]).max() > 1e-4  # something happened
 
 

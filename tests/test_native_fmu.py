@@ -87,6 +87,9 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
         path = native_dir / f"{name}.fmu"
         assert validate_fmu(str(path)) == []
         native, python = _variables(path), _variables(fmu_dir / f"{name}.fmu")
+        # every variable but the Strings (BuildingSway's ground.file: the native wrapper has none, a record comes
+        # through ground.a)
+        python = {k: v for k, v in python.items() if v["type"] != "String"}
         assert list(native) == list(python)
         for var, p in python.items():
             n = native[var]

@@ -257,3 +257,108 @@ def test_a_record_in_the_wrong_units_is_refused(tmp_path):
         read_ground_motion(ms2, units="g")
     with pytest.raises(SwayError, match="other units"):
         ModalSway([0.0, 1.0], [0.0, 150.0])
+
+
+# ---------------------------------------------------------------- the ground record inside BuildingSway
+
+def test_the_building_component_holds_a_record_as_modal_sway_does():
+    """BuildingComponent(record=...) stepped at the record's own spacing is ModalSway at its samples bit for bit
+    (y, v and a_roof from the left); at other communication steps, cut at the samples inside each step, it is
+    ModalSway's exact solution to rounding (the measured worst 5e-13 m on 0.44 m)."""
+    from elevator_sway.fmu.components import BuildingComponent
+    from elevator_sway.ground_motion import synthetic_ground_motion
+
+    rec = synthetic_ground_motion(30.0, 0.01, T_g=4.0, seed=5, pga=0.4)
+    sway = ModalSway(rec.t, rec.a, T1=4.0, zeta=0.02)
+    comp = BuildingComponent("modal", T1=4.0, zeta=0.02, record=rec)
+    rows, acc = [[comp.outputs["y_roof"], comp.outputs["v_roof"]]], []
+    for k in range(2000):
+        out = comp.step(k * 0.01, 0.01)
+        rows.append([out["y_roof"], out["v_roof"]])
+        acc.append(out["a_roof"])
+    t = np.arange(2001) * 0.01
+    assert_array_equal(np.array(rows), sway.motion(t)[:, :2])
+    assert_array_equal(acc, sway.acceleration(t[1:], left=True))
+    for h in (0.03, 0.007):  # steps across samples and inside intervals
+        comp = BuildingComponent("modal", T1=4.0, zeta=0.02, record=rec)
+        n = int(25.0 / h)
+        y = [comp.step(k * h, h)["y_roof"] for k in range(n)]
+        assert_allclose(y, sway.evaluate((np.arange(n) + 1) * h)[0], rtol=0, atol=2e-12)
+    with pytest.raises(es.ParameterError, match="excitation = 'modal'"):
+        BuildingComponent("sine", record=rec)
+
+
+def _write_csv(path, t, a):
+    path.write_text("time,acceleration\n" + "".join(f"{x!r},{y!r}\n" for x, y in zip(t.tolist(), a.tolist())))
+    return path
+
+
+def test_the_building_fmu_reads_its_ground_record_from_a_file(fmu_dir, tmp_path):
+    """ground.file: a CSV in m/s2 read back bit for bit gives ModalSway's roof motion bit for bit on the compiled
+    fast path; an AT2 in g with ground.scale and ground.baseline is read as read_ground_motion reads it."""
+    from elevator_sway.fmu.master import FMUInstance
+    from elevator_sway.ground_motion import read_at2, synthetic_ground_motion
+
+    rec = synthetic_ground_motion(20.0, 0.01, T_g=4.0, seed=8, pga=0.5)
+    csv = _write_csv(tmp_path / "rec.csv", rec.t, rec.a)
+    at2 = tmp_path / "rec.AT2"
+    values = rec.a[:1000] / 9.80665
+    at2.write_text("PEER NGA STRONG MOTION DATABASE RECORD\nsynthetic, seed 8\nACCELERATION TIME SERIES IN UNITS OF G\n"
+                   f"NPTS= {values.size}, DT= .0100 SEC\n" + "\n".join(f"{v:.7E}" for v in values) + "\n")
+    for path, extra, want in [(csv, {}, rec), (at2, {"ground.scale": 2.0, "ground.baseline": True},
+                                                read_at2(at2, scale=2.0, baseline_correct=True))]:
+        sway = ModalSway(want.t, want.a, T1=4.0, zeta=0.02)
+        with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+            b.initialise(0.0, {"excitation": 2, "zeta": 0.02, "ground.file": str(path), **extra})
+            read = b.reader(("y_roof",))
+            y = [read()[0]]
+            for k in range(1200):
+                b.do_step(k * 0.01, 0.01)
+                y.append(read()[0])
+            assert b.fmu.getInteger([b.variables["fmu.python_steps"].valueReference]) == [0]  # the fast path
+        expect = sway.evaluate(np.arange(1201) * 0.01)[0]
+        inside = np.arange(1201) < want.t.size  # (after the record's end its last value is held: ModalSway takes
+        assert_array_equal(np.array(y)[inside], expect[inside])  # that time in one step, the FMU in steps of h)
+        assert_allclose(y, expect, rtol=0, atol=1e-12)
+        assert np.abs(y).max() > 0.05
+
+
+@pytest.mark.parametrize("text, match", [
+    (None, r"ground.file = '.*nowhere.csv': no file .*nowhere.csv"),
+    ("time,a\n0,0\n0.01,0.5\n0.02,nan\n", r"bad.csv:4: field 'acceleration' = 'nan' is not a number"),
+    ("time,a\n0,0\n0.02,0.5\n0.01,0.2\n", r"bad.csv:4: field 'time' = '0.01' does not increase"),
+    ("time,a\n0,0\n0.01,150\n", r"bad.csv: sample 2 .* wrong units"),
+])
+def test_the_building_fmu_refuses_a_missing_or_malformed_record(fmu_dir, tmp_path, text, match):
+    """fmi2Error at initialisation, the logged message naming the file and its line (or the file missing)."""
+    from elevator_sway.fmu.master import CosimError, FMUInstance
+
+    path = tmp_path / ("nowhere.csv" if text is None else "bad.csv")
+    if text is not None:
+        path.write_text(text)
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        with pytest.raises(CosimError, match=match):
+            b.initialise(0.0, {"excitation": 2, "ground.file": str(path)})
+    with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b:
+        with pytest.raises(CosimError, match=r"drives the modal building only \(excitation = 2\)"):
+            b.initialise(0.0, {"excitation": 1, "ground.file": str(tmp_path / "x.csv")})
+
+
+@pytest.mark.parametrize("name", ["quake-down-5", "quake-down-5-operated"])
+def test_the_quake_experiments_cosimulate_as_the_library_runs_them(fmu_dir, name):
+    """The fmpy master on the quake experiments (four FMUs when operated, connected as the operated SSP connects
+    them; BuildingSway reading the seeded record from a file): the roof motion at the communication points is
+    the library's ModalSway bit for bit, the drive (and so the operation's command) the library's OperatedDrive
+    to 1e-12 m (the drive's time is accumulated step by step, as in up-5), and the rope and shoes agree with the
+    monolithic run as the three-FMU experiments do (tests/test_fmu.py: peak within 1 %)."""
+    from elevator_sway.fmu.master import cosimulate
+
+    T = 25.0  # the operation trips at 15.7 s (during the run)
+    co = cosimulate(name, duration=T, fmu_dir=fmu_dir, progress=False)
+    sc = es.experiment(name, duration=T)
+    assert_array_equal(co["building.y_roof"], sc.sway.evaluate(co.time)[0])
+    assert_allclose(co["drive.l"], sc.drive.evaluate(co.time)[0], rtol=0, atol=1e-12)
+    mono = es.simulate(name, duration=T, progress=False)
+    for col in ("rope.y_mid", "rope.y_max", "car.y"):
+        assert np.abs(co[col]).max() == pytest.approx(np.abs(mono[col]).max(), rel=0.01), col
+    assert np.abs(co["rope.y_mid"]).max() > 0.2

@@ -28,7 +28,7 @@ from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
 __all__ = ["Sway", "Drive", "Actuator", "Scenario", "ParkedDrive", "TabulatedDrive", "EXPERIMENTS", "experiment",
-           "experiment_names", "quake_ground_motion", "QUAKE_OPERATION", "QUAKE_RECORD",
+           "experiment_names", "is_quake", "is_operated", "quake_ground_motion", "QUAKE_OPERATION", "QUAKE_RECORD",
            "ExperimentSettings", "SETTING_NAMES", "SETTING_INFO", "setting_table",
            "tabulated_sway_from_csv"]
 
@@ -424,7 +424,8 @@ class _Experiment:
 
     @property
     def has_fmu_equivalent(self) -> bool:
-        """Whether the three FMUs of the default SSP can run it (the sine and a run; not a ground record)."""
+        """Whether the three FMUs of the default SSP can run it (the sine and a run; the quake experiments need
+        BuildingSway's ground record, and the operated one the fourth FMU, SwayOperation)."""
         return self.build in (_parked, _run)
 
 
@@ -449,6 +450,17 @@ EXPERIMENTS["quake-down-5"] = _Experiment(
     _quake_plain, _QUAKE_RUN, "long-period ground motion (T_g = T1), Table 2 case 5 down run, no operation, 180 s")
 EXPERIMENTS["quake-down-5-operated"] = _Experiment(
     _quake_operated, _QUAKE_RUN, "the same with the sway-control operation parking the car at a safe landing")
+
+
+def is_quake(name: str) -> bool:
+    """Whether the named experiment is a quake experiment (the modal building under a ground record)."""
+    return name in EXPERIMENTS and EXPERIMENTS[name].build in (_quake_plain, _quake_operated)
+
+
+def is_operated(name: str) -> bool:
+    """Whether the named experiment has the sway-control operation (its run is then ``name`` less
+    ``-operated``)."""
+    return name in EXPERIMENTS and EXPERIMENTS[name].build is _quake_operated
 
 
 def experiment_names() -> list[str]:

@@ -1,4 +1,4 @@
-"""``elevator-sway cosim EXPERIMENT [--step S] [--out DIR]``: co-simulate with the three FMUs (fmpy master).
+"""``elevator-sway cosim EXPERIMENT [--step S] [--out DIR]``: co-simulate with the FMUs (fmpy master).
 
 The FMUs come from ``python build_fmu.py`` (``build/fmu``); the master is
 :func:`elevator_sway.fmu.master.cosimulate`. Writes ``OUT/<experiment>-cosim.csv`` with the columns of
@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import argparse
 
-DESCRIPTION = ("Co-simulate a named experiment with the three FMUs (BuildingSway, ElevatorDrive, "
-               "ElevatorRopeCarRail) through fmpy at a fixed communication step; write the CSV (same columns as "
-               "'elevator-sway run') and a PNG, print the peaks. Build the FMUs first: python build_fmu.py")
+DESCRIPTION = ("Co-simulate a named experiment with the FMUs (BuildingSway, ElevatorDrive, ElevatorRopeCarRail, "
+               "and SwayOperation for an operated experiment) through fmpy at a fixed communication step; write the "
+               "CSV (same columns as 'elevator-sway run') and a PNG, print the peaks. Build the FMUs first: "
+               "python build_fmu.py")
 
 __all__ = ["DESCRIPTION", "add_arguments", "run"]
 
@@ -44,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         summary_of_extremes,
         summary_of_result,
     )
-    from ..experiments import experiment
+    from ..experiments import experiment, is_operated
     from ..parameters import Parameters
     from .master import CosimError, cosimulate, cosimulate_to_csv
 
@@ -71,8 +72,9 @@ def run(args: argparse.Namespace) -> int:
 
         print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
         return 3
-    res.plot(png, note=f"co-simulated: three FMUs, {args.step:g} s communication step")
-    print_summary(f"{args.experiment}: {res.scenario.description} (co-simulated: three FMUs"
+    fmus = "four FMUs" if is_operated(args.experiment) else "three FMUs"
+    res.plot(png, note=f"co-simulated: {fmus}, {args.step:g} s communication step")
+    print_summary(f"{args.experiment}: {res.scenario.description} (co-simulated: {fmus}"
                   f"{', streamed to disk' if streamed else ''})",
                   f"co-simulated {duration:.2f} s in {res.wall_time:.2f} s wall (real-time factor "
                   f"{duration / res.wall_time:.0f}), communication step {args.step:g} s, smallest Zhai step "

@@ -322,14 +322,18 @@ class BuildingComponent:
     ``excitation = "modal"``: the fundamental mode as a damped oscillator in the roof displacement q relative to
     the ground, q'' + 2 zeta w q' + w^2 q = -participation a_g + F_wind / modal_mass, w = 2 pi / T1, with the
     ground acceleration a_g [m/s2] (an accelerogram) and a modal wind force F_wind [N] held over each
-    communication step and the step solved exactly (the matrix exponential of the oscillator). The elevator
+    communication step and the step solved exactly (the matrix exponential of the oscillator). ``record`` (an
+    object with ``t`` [s] and ``a`` [m/s2], e.g. :class:`elevator_sway.ground_motion.GroundMotion`) is a ground
+    acceleration record the component holds itself, added to ``ground.a``: held over each of its sample
+    intervals and the step cut at its samples, as :class:`elevator_sway.building.ModalSway` takes it (on the
+    record's grid the two agree bit for bit). The elevator
     model is written in the frame of the ground, so y_roof is the motion relative to the ground; the
     pseudo-inertia of the ground motion acting on the car and rope themselves is not part of MODEL.md.
     """
 
     def __init__(self, excitation: str = "sine", T1: float = 4.0, A_roof: float = 0.1, t_start: float = 0.0,
                  zeta: float = 0.02, participation: float = CUBIC_PARTICIPATION, modal_mass: float = DEFAULT_MODAL_MASS,
-                 t0: float = 0.0) -> None:
+                 t0: float = 0.0, record=None) -> None:
         checks = {"T1": (T1, 0.2, 30.0), "A_roof": (A_roof, 0.0, 5.0), "t_start": (t_start, 0.0, 1e9),
                   "zeta": (zeta, 0.0, 0.99), "participation": (participation, 0.0, 10.0),
                   "modal_mass": (modal_mass, 1.0, 1e12)}
@@ -338,6 +342,10 @@ class BuildingComponent:
                 raise ParameterError(f"{name} = {value!r} is outside its range [{lo:g}, {hi:g}]")
         if excitation not in ("sine", "modal"):
             raise ParameterError(f"excitation = {excitation!r}: must be 'sine' or 'modal'")
+        if record is not None and excitation != "modal":
+            raise ParameterError("a ground record drives the modal building only: set excitation = 'modal' (the "
+                                 "BuildingSway FMU: excitation = 2)")
+        self.record = record
         self.excitation = excitation
         self.T1, self.A_roof, self.t_start, self.zeta = float(T1), float(A_roof), float(t_start), float(zeta)
         self.participation, self.modal_mass = float(participation), float(modal_mass)
@@ -346,15 +354,21 @@ class BuildingComponent:
         # sine's phase is zero, is t_start, moved by a change of T1
         cfg = {"modal": 1.0 if excitation == "modal" else 0.0, "A_roof": self.A_roof, "omega": self.omega,
                "t_start": self.t_start, "zeta": self.zeta, "participation": self.participation,
-               "modal_mass": self.modal_mass, "t_ref": self.t_start}
+               "modal_mass": self.modal_mass, "t_ref": self.t_start,
+               "n_record": 0.0 if record is None else float(np.size(record.t))}
         self.cfg = np.array([cfg[name] for name in kernels.BUILDING_CFG])
         self.state = np.zeros(len(kernels.BUILDING_STATE))
         self.state[kernels.BS_T] = t0
+        self.state[kernels.BS_CURSOR] = -1.0
         self.inputs = np.zeros(len(kernels.BUILDING_IN))
         self.out = np.zeros(len(kernels.BUILDING_OUT))
         self.prop = np.zeros(kernels.BP_SIZE)
+        # the ground record (times [s], accelerations [m/s2]; one unused sample without a record)
+        self.record_t = np.zeros(1) if record is None else np.array(record.t, dtype=np.float64)
+        self.record_a = np.zeros(1) if record is None else np.array(record.a, dtype=np.float64)
         table = ArrayTable()
-        arrays = {"cfg": self.cfg, "state": self.state, "in": self.inputs, "out": self.out, "prop": self.prop}
+        arrays = {"cfg": self.cfg, "state": self.state, "in": self.inputs, "out": self.out, "prop": self.prop,
+                  "record_t": self.record_t, "record_a": self.record_a}
         for name in kernels.BUILDING_ARRAYS:
             table.add(arrays[name])
         self.table = table.packed()
@@ -424,7 +438,8 @@ class BuildingComponent:
         roof's displacement and velocity carry over; the new period, damping, participation and modal mass act
         from the next step on.
         """
-        new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.time)
+        new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.time,
+                                record=self.record)
         new.state[:], new.inputs[:] = self.state, self.inputs
         if t_start == self.t_start:
             t, t_ref = self.time, self.cfg[kernels.BC_T_REF]
@@ -437,7 +452,8 @@ class BuildingComponent:
                 "t_ref": self.cfg[kernels.BC_T_REF:kernels.BC_T_REF + 1].copy()}
 
     def set_state(self, state) -> None:
-        self.state[:] = np.asarray(state["state"], dtype=float)
+        saved = np.asarray(state["state"], dtype=float)
+        self.state[:saved.size] = saved  # (a state saved before the record existed has no cursor)
         self.inputs[:] = np.asarray(state["inputs"], dtype=float)
         self.cfg[kernels.BC_T_REF] = float(np.asarray(state["t_ref"], dtype=float)[0]) if "t_ref" in state \
             else self.t_start

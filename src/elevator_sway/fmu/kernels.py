@@ -13,7 +13,13 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
-from ..building import MAX_GROUND_ACCELERATION, modal_acceleration, modal_forcing, modal_propagate
+from ..building import (
+    MAX_GROUND_ACCELERATION,
+    modal_acceleration,
+    modal_forcing,
+    modal_propagate,
+    oscillator_propagator,
+)
 from ..inputs import INPUT_OK, INPUTS, N_INPUTS, input_rule_broken
 from ..profile import A_MAX_LIMIT, profile_at
 from ..slots import indices, offsets
@@ -90,16 +96,19 @@ _Y, _VY, _L, _V, _A, _F = indices(INPUTS, "building.y_roof", "building.v_roof", 
                                   "actuator.F")
 
 # ---- building ----------------------------------------------------------------------------------------------
-BUILDING_ARRAYS = ("cfg", "state", "in", "out", "prop")
-B_CFG, B_STATE, B_IN, B_OUT, B_PROP = range(len(BUILDING_ARRAYS))
+BUILDING_ARRAYS = ("cfg", "state", "in", "out", "prop", "record_t", "record_a")
+B_CFG, B_STATE, B_IN, B_OUT, B_PROP, B_RECORD_T, B_RECORD_A = range(len(BUILDING_ARRAYS))
 B_ENTRIES = len(BUILDING_ARRAYS)
-BUILDING_CFG = ("modal", "A_roof", "omega", "t_start", "zeta", "participation", "modal_mass", "t_ref")
+BUILDING_CFG = ("modal", "A_roof", "omega", "t_start", "zeta", "participation", "modal_mass", "t_ref", "n_record")
 """1 for the modal oscillator (0: sine), A_roof [m], omega [rad/s], t_start [s], zeta, participation,
-modal mass [kg], t_ref [s] (the time at which the sine's phase is zero)."""
-BC_MODAL, BC_A_ROOF, BC_OMEGA, BC_T_START, BC_ZETA, BC_PARTICIPATION, BC_MASS, BC_T_REF = range(len(BUILDING_CFG))
-BUILDING_STATE = ("t", "q", "q_dot", "forcing")
-"""t [s], roof displacement q [m] and velocity [m/s] relative to the ground, modal forcing [m/s2]."""
-BS_T, BS_Q, BS_Q_DOT, BS_FORCING = range(len(BUILDING_STATE))
+modal mass [kg], t_ref [s] (the time at which the sine's phase is zero), the number of samples of the ground
+record (0: none; its times [s] and accelerations [m/s2] are the entries record_t and record_a)."""
+(BC_MODAL, BC_A_ROOF, BC_OMEGA, BC_T_START, BC_ZETA, BC_PARTICIPATION, BC_MASS, BC_T_REF,
+ BC_N_RECORD) = range(len(BUILDING_CFG))
+BUILDING_STATE = ("t", "q", "q_dot", "forcing", "cursor")
+"""t [s], roof displacement q [m] and velocity [m/s] relative to the ground, modal forcing [m/s2], the index of
+the ground record's last sample at or before t (-1 before the first)."""
+BS_T, BS_Q, BS_Q_DOT, BS_FORCING, BS_CURSOR = range(len(BUILDING_STATE))
 BUILDING_IN = ("ground.a", "wind.F")
 BI_GROUND_A, BI_WIND = range(len(BUILDING_IN))
 BUILDING_OUT = ("y_roof", "v_roof", "a_roof")
@@ -301,6 +310,55 @@ def building_outputs(cfg, state, out):
     out[BO_A] = modal_acceleration(w, cfg[BC_ZETA], state[BS_Q], state[BS_Q_DOT], state[BS_FORCING])
 
 
+RECORD_SNAP = 1e-9
+"""A record sample within this fraction of the communication step of a communication point counts as at it."""
+
+
+@njit(cache=True)
+def _building_record_step(tab, t, h, ga_input, wind):
+    """The modal building's step from t to t + h [s] under its ground record (plus the input ground.a): the record
+    is held over each of its sample intervals, as :class:`elevator_sway.building.ModalSway` holds it, and the
+    step is cut at every sample inside it, each piece stepped exactly. A step that spans exactly one sample
+    interval takes that interval's length (t[i+1] - t[i]), as ModalSway does, so that on the record's own grid
+    the FMU and the library agree bit for bit. Before the first sample the record is 0, after the last its last
+    value is held. Returns DONE or DIVERGED."""
+    cfg, state, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_OUT)
+    prop, rt, ra = f64_1d(tab, B_PROP), f64_1d(tab, B_RECORD_T), f64_1d(tab, B_RECORD_A)
+    n = int(cfg[BC_N_RECORD])
+    eps = RECORD_SNAP * h
+    i = int(state[BS_CURSOR])
+    while i + 1 < n and rt[i + 1] <= t + eps:
+        i += 1
+    t_end = t + h
+    q, q_dot, f = state[BS_Q], state[BS_Q_DOT], state[BS_FORCING]
+    tau = t
+    while True:
+        ga = (ra[i] if i >= 0 else 0.0) + ga_input
+        f = modal_forcing(ga, wind, cfg[BC_PARTICIPATION], cfg[BC_MASS])
+        nxt = rt[i + 1] if i + 1 < n else math.inf
+        last = nxt >= t_end - eps
+        if last and tau == t and i >= 0 and i + 1 < n and abs(rt[i] - t) <= eps and abs(nxt - t_end) <= eps:
+            length = nxt - rt[i]  # the sample interval itself, as ModalSway steps it
+        else:
+            length = (t_end if last else nxt) - tau
+        if prop[BP_H] != length:
+            p = oscillator_propagator(cfg[BC_OMEGA], cfg[BC_ZETA], length)
+            prop[BP_H] = length
+            for k in range(6):
+                prop[BP_PHI + k] = p[k]
+        q, q_dot = modal_propagate(prop[BP_PHI:BP_SIZE], q, q_dot, f)
+        if last:
+            break
+        tau = nxt
+        i += 1
+    if not (math.isfinite(q) and math.isfinite(q_dot)):
+        return DIVERGED
+    state[BS_Q], state[BS_Q_DOT], state[BS_FORCING], state[BS_CURSOR] = q, q_dot, f, i
+    state[BS_T] = t_end
+    building_outputs(cfg, state, out)
+    return DONE
+
+
 @njit(cache=True)
 def building_step(tab, t, h):
     """One communication step of the building from t to t + h [s], ground.a and wind.F held over it.
@@ -315,6 +373,8 @@ def building_step(tab, t, h):
         return DECLINED
     if cfg[BC_MODAL] != 0.0:
         prop = f64_1d(tab, B_PROP)
+        if cfg[BC_N_RECORD] > 0.0:
+            return _building_record_step(tab, t, h, ga, wind)
         if prop[BP_H] != h:
             return NEED_SETUP
         f = modal_forcing(ga, wind, cfg[BC_PARTICIPATION], cfg[BC_MASS])

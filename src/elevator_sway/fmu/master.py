@@ -1,4 +1,4 @@
-"""The fmpy co-simulation master behind ``elevator-sway cosim``: the three FMUs at a fixed communication step.
+"""The fmpy co-simulation master behind ``elevator-sway cosim``: the FMUs at a fixed communication step.
 
 :class:`FMUInstance` is a thin layer over fmpy's low-level ``FMU2Slave`` (the raw FMI calls with
 preallocated buffers, the log collected, any status above fmi2Warning turned into :class:`CosimError`
@@ -6,7 +6,9 @@ with the FMU's own logged message). :func:`cosimulate` instantiates BuildingSway
 ElevatorRopeCarRail, sets a named experiment's parameters (:func:`elevator_sway.fmu.ssp.experiment_parameters`),
 initialises the sources first so that the elevator starts where the drive and the building are, then
 steps all three from t to t + h with the elevator's inputs taken from the other two at t (a Jacobi master,
-as Ecos is), and records the same columns as ``elevator-sway run``.
+as Ecos is), and records the same columns as ``elevator-sway run``. The quake experiments' BuildingSway reads
+its ground record from a file (``ground.file``), and the operated one adds the fourth FMU, SwayOperation, wired
+as ``ElevatorInBuildingOperated.ssp`` wires it (:data:`elevator_sway.fmu.ssp.OPERATED_CONNECTIONS`).
 
 fmpy loads, instantiates, initialises, saves and frees the FMUs; the stepping itself (set the elevator's
 inputs, three fmi2DoStep, read the outputs, every communication step) runs in a compiled loop
@@ -84,6 +86,41 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, 
         row += stride
         if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
                 or get_d(cd, vrs[3], counts[3], row + at_drive) > 1:
+            return i + 1, 5
+    return n_steps, 0
+
+
+@njit(cache=True)
+def _operated_steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd,
+                         co, vrs, counts, base, stride, at_in, at_drive, at_op, at_cmd, k0, n_steps, h):
+    """:func:`_steps_loop` with the fourth FMU, SwayOperation: its inputs (y_roof, a_roof, l_stop) and the drive's
+    command.l are set from the row of t too, and its command.l read into the row of t + h.
+
+    Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
+    4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
+    """
+    no_prior = np.int32(1)
+    for i in range(n_steps):
+        t = (k0 + i) * h
+        row = base + i * stride
+        if set_e(ce, vrs[0], counts[0], row + at_in) > 1:
+            return i, 1
+        if set_o(co, vrs[4], counts[4], row + at_op) > 1:
+            return i, 6
+        if set_d(cd, vrs[5], counts[5], row + at_cmd) > 1:
+            return i, 7
+        if step_b(cb, t, h, no_prior) > 1:
+            return i, 2
+        if step_d(cd, t, h, no_prior) > 1:
+            return i, 3
+        if step_o(co, t, h, no_prior) > 1:
+            return i, 8
+        if step_e(ce, t, h, no_prior) > 1:
+            return i, 4
+        row += stride
+        if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
+                or get_d(cd, vrs[3], counts[3], row + at_drive) > 1 or get_b(cb, vrs[6], counts[6], row + at_op) > 1 \
+                or get_d(cd, vrs[7], counts[7], row + at_op + 16) > 1 or get_o(co, vrs[8], counts[8], row + at_cmd) > 1:
             return i + 1, 5
     return n_steps, 0
 
@@ -188,13 +225,14 @@ class FMUInstance:
             raise CosimError(f"{self.name}: {what} failed ({e}): {self.last_error()}") from None
 
     def set(self, values: dict[str, Any]) -> None:
-        """Set variables by name (Real, Integer or Boolean by the variable's type)."""
+        """Set variables by name (Real, Integer, Boolean or String by the variable's type)."""
         for name, value in values.items():
             if name not in self.variables:
                 raise CosimError(f"{self.name}: no variable {name!r} in {self.path.name}")
             v = self.variables[name]
-            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}[v.type]
-            cast = {"Real": float, "Integer": int, "Boolean": bool}[v.type]
+            setter = {"Real": self.fmu.setReal, "Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean,
+                      "String": self.fmu.setString}[v.type]
+            cast = {"Real": float, "Integer": int, "Boolean": bool, "String": str}[v.type]
             self.call(f"setting {name} = {value!r}", setter, [v.valueReference], [cast(value)])
 
     def reader(self, names: tuple[str, ...]):
@@ -300,16 +338,23 @@ class FMUInstance:
 
 
 class Cosimulation:
-    """The three FMUs of a named experiment, connected and initialised, advanced step by step.
+    """The FMUs of a named experiment, connected and initialised, advanced step by step.
 
-    Parameters as :func:`cosimulate`. :meth:`advance` steps and returns the recorded rows;
-    :meth:`checkpoint` serialises the three FMUs' states (fmi2SerializeFMUstate) and the master's own, and
-    :meth:`restore` continues from such a checkpoint, also in a new Cosimulation of the same experiment.
-    Use as a context manager, or call :meth:`close`.
+    The three FMUs of the default SSP; a quake experiment's BuildingSway reads its ground record from a file
+    (``ground.file``: the seeded synthetic record written to a temporary CSV, or the experiment's ``ground_csv``),
+    and an operated one adds SwayOperation, connected as ``ElevatorInBuildingOperated.ssp`` connects it
+    (:data:`~elevator_sway.fmu.ssp.OPERATED_CONNECTIONS`). Parameters as :func:`cosimulate`. :meth:`advance`
+    steps and returns the recorded rows; :meth:`checkpoint` serialises the FMUs' states (fmi2SerializeFMUstate)
+    and the master's own, and :meth:`restore` continues from such a checkpoint, also in a new Cosimulation of the
+    same experiment. Use as a context manager, or call :meth:`close`.
     """
 
     def __init__(self, scenario: str = "stationary-bottom", params: Parameters | None = None, *,
                  step: float = 0.01, fmu_dir: str | Path | None = None, **settings: Any) -> None:
+        import tempfile
+
+        from .ssp import GROUND_RECORD, OPERATED_COMPONENTS, OPERATED_CONNECTIONS, ground_record_csv
+
         self.params = params or Parameters()
         self.scenario = experiment(scenario, self.params, **settings)
         self.name = scenario
@@ -318,10 +363,19 @@ class Cosimulation:
             raise ValueError(f"step = {step!r} s must be > 0")
         self.step = float(step)
         folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
+        self.operated = "operation" in values
+        self._record_dir = None
+        record = ground_record_csv(scenario, self.params, **settings)
+        if record is not None:  # the synthetic record, to a file BuildingSway reads (bit for bit: every digit)
+            self._record_dir = tempfile.mkdtemp(prefix="elevator-sway-ground-")
+            path = Path(self._record_dir) / GROUND_RECORD
+            path.write_bytes(record)
+            values["building"]["ground.file"] = str(path)
         self.instances: dict[str, FMUInstance] = {}
+        names = OPERATED_COMPONENTS if self.operated else COMPONENTS
         try:
-            for comp in ("building", "drive", "elevator"):
-                self.instances[comp] = FMUInstance(folder / f"{COMPONENTS[comp]}.fmu", comp)
+            for comp in ("building", "drive", "elevator") + (("operation",) if self.operated else ()):
+                self.instances[comp] = FMUInstance(folder / f"{names[comp]}.fmu", comp)
             building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
             building.initialise(0.0, values["building"])
             drive.initialise(0.0, values["drive"])
@@ -334,25 +388,44 @@ class Cosimulation:
             elevator.initialise(0.0, start_inputs)
             self._write_elevator = elevator.writer(dst)
             self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
+            if self.operated:  # its inputs from the sources' outputs at the start
+                operation = self.instances["operation"]
+                op_in = [(a, o, i) for a, o, b, i, _ in OPERATED_CONNECTIONS if b == "operation"]
+                starts = {i: self.instances[a].reader((o,))()[0] for a, o, i in op_in}
+                operation.initialise(0.0, {**values["operation"], **starts})
+                self._op_sources = [(self.instances[a].reader((o,))) for a, o, _ in op_in]
+                self._read_command = operation.reader(("command.l",))
         except BaseException:
             self.close()
             raise
-        # the inner loop works on rows of [elevator outputs, solver.dt, the sources' outputs = elevator inputs]
+        # the inner loop works on rows of [elevator outputs, solver.dt, the sources' outputs = elevator inputs,
+        # and, operated, the operation's inputs (y_roof, a_roof, l_stop) and its command.l]
         self._vr_out = elevator.value_references(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
         self._vr_in = elevator.value_references(dst)
         self._vr_building = building.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
         self._vr_drive = drive.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "drive"))
-        self._vrs = np.array([a.ctypes.data for a in (self._vr_in, self._vr_out, self._vr_building, self._vr_drive)])
-        counts = np.array([len(a) for a in (self._vr_in, self._vr_out, self._vr_building, self._vr_drive)])
-        self._calls = (*(elevator.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
-                       building.address_call("fmi2DoStep"), building.address_call("fmi2GetReal"),
-                       drive.address_call("fmi2DoStep"), drive.address_call("fmi2GetReal"),
-                       *(int(ctypes.cast(i.fmu.component, ctypes.c_void_p).value or 0)
-                         for i in (elevator, building, drive)), self._vrs, counts)
+        vr_arrays = [self._vr_in, self._vr_out, self._vr_building, self._vr_drive]
+        if self.operated:
+            vr_arrays += [operation.value_references(tuple(i for _, _, i in op_in)),
+                          drive.value_references(("command.l",)), building.value_references(("y_roof", "a_roof")),
+                          drive.value_references(("l_stop",)), operation.value_references(("command.l",))]
+        self._vr_arrays = vr_arrays  # (their addresses are in _vrs)
+        self._vrs = np.array([a.ctypes.data for a in vr_arrays])
+        counts = np.array([len(a) for a in vr_arrays])
+        calls = [*(elevator.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
+                 building.address_call("fmi2DoStep"), building.address_call("fmi2GetReal"),
+                 drive.address_call("fmi2DoStep"), drive.address_call("fmi2GetReal")]
+        handles = [elevator, building, drive]
+        if self.operated:
+            calls += [*(operation.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
+                      drive.address_call("fmi2SetReal")]
+            handles.append(operation)
+        self._calls = (*calls, *(int(ctypes.cast(i.fmu.component, ctypes.c_void_p).value or 0) for i in handles),
+                       self._vrs, counts)
         n_out = len(ELEVATOR_OUTPUTS)
         self._n_out = n_out
-        self._width = n_out + 1 + len(dst)
-        self.last = np.concatenate([self._read_elevator(), self.u])  # the row at the current time
+        self._width = n_out + 1 + len(dst) + (4 if self.operated else 0)
+        self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
         self._in_idx = np.array([col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]])
@@ -361,6 +434,12 @@ class Cosimulation:
         self._failed = False
         self.dt_min = math.inf
         self.initial_row = self._rows(self.last[None, :], np.array([0.0]))[0]
+
+    def _operation_row(self) -> np.ndarray:
+        """The operated row's tail at the current time: the operation's inputs and its command.l (empty if none)."""
+        if not self.operated:
+            return np.zeros(0)
+        return np.array([r()[0] for r in self._op_sources] + [self._read_command()[0]])
 
     @property
     def time(self) -> float:
@@ -391,20 +470,28 @@ class Cosimulation:
         raw = np.empty((n_steps + 1, self._width))
         raw[0] = self.last
         at_in = 8 * (self._n_out + 1)  # elevator inputs = sources' outputs, in the row of t
+        at_drive = at_in + 8 * len(self._vr_building)
         k0 = self.k
-        done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in,
-                                   at_in + 8 * len(self._vr_building), k0, n_steps, h)
+        if self.operated:
+            at_op = at_drive + 8 * len(self._vr_drive)
+            done, failed = _operated_steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, at_op,
+                                                at_op + 24, k0, n_steps, h)
+        else:
+            done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, k0, n_steps, h)
         self.k = k0 + done
         if failed:
             self._failed = True  # the FMUs may stand at different times now
+            operation = self.instances.get("operation")
             inst, what = {1: (elevator, "setting its inputs"), 2: (building, "doStep"), 3: (drive, "doStep"),
-                          4: (elevator, "doStep"), 5: (elevator, "reading the outputs")}[failed]
+                          4: (elevator, "doStep"), 5: (elevator, "reading the outputs"),
+                          6: (operation, "setting its inputs"), 7: (drive, "setting its input command.l"),
+                          8: (operation, "doStep")}[failed]
             if failed == 5:
-                inst = next((i for i in (elevator, building, drive) if i.last_error() != "no message logged"), inst)
+                inst = next((i for i in self.instances.values() if i.last_error() != "no message logged"), inst)
             raise CosimError(f"{inst.name}: {what} at t = {(k0 + done) * h:.6g} s failed: {inst.last_error()}")
         n_out = self._n_out
         self.last = raw[n_steps].copy()
-        self.u = self.last[n_out + 1:].copy()
+        self.u = self.last[n_out + 1:n_out + 6].copy()
         if n_steps:
             self.dt_min = min(self.dt_min, float(raw[1:, n_out].min()))
         first = (every - k0 % every) % every or every  # rows at k multiple of every
@@ -441,12 +528,15 @@ class Cosimulation:
                     inst.fmu.freeFMUstate(state)
             self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
             self._failed = False
-            self.last = np.concatenate([self._read_elevator(), self.u])
+            self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])
 
     def close(self) -> None:
-        """Free the three FMU instances (safe to call twice)."""
+        """Free the FMU instances and remove a temporary ground record (safe to call twice)."""
         for inst in self.instances.values():
             inst.free()
+        if self._record_dir is not None:
+            shutil.rmtree(self._record_dir, ignore_errors=True)
+            self._record_dir = None
 
     def __enter__(self) -> Cosimulation:
         return self
@@ -479,7 +569,7 @@ def _bar(name: str, total: int, progress: bool | None):
 def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = None, *, duration: float | None = None,
                step: float = 0.01, output_interval: float | None = None, fmu_dir: str | Path | None = None,
                progress: bool | None = None, **settings: Any) -> Result:
-    """Co-simulate a named experiment with the three FMUs.
+    """Co-simulate a named experiment with the FMUs (three; four for an operated quake experiment).
 
     Parameters
     ----------

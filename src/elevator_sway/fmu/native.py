@@ -363,6 +363,8 @@ def _variables(name: str, slave, frozen: dict, settable: set, bound: dict) -> li
     """The variables of one native FMU in value-reference order: the pythonfmu FMU's names, units, ranges."""
     out = []
     for vname, spec in slave.specs.items():
+        if spec.kind is str:  # the C wrapper has no Strings: the native BuildingSway has no ground.file (a record
+            continue          # comes through its input ground.a)
         vr = slave.value_references[vname]
         kind = {float: "R", int: "I", bool: "B"}[spec.kind]
         start = slave.values[vname]

@@ -38,7 +38,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
 from .fastpath import HI_OPEN, LO_OPEN, SETTABLE, ShimLink
@@ -74,7 +74,7 @@ class VariableSpec:
     """What modelDescription.xml says about one variable (SI units; min/max None = unbounded)."""
 
     name: str
-    kind: type  # float, int or bool
+    kind: type  # float, int, bool or str
     causality: str  # "parameter", "input", "output", "local"
     unit: str
     description: str
@@ -94,6 +94,8 @@ class VariableSpec:
         unit = "" if self.unit in ("", "1") else f" {self.unit}"
         if self.kind is bool:
             return None
+        if self.kind is str:
+            return f"{self.name}: a string of {len(value)} characters is longer than 4096" if len(value) > 4096 else None
         if isinstance(value, float) and not math.isfinite(value):
             return f"{self.name} = {value!r}{unit} is not finite"
         lo_bad = self.min is not None and (value <= self.min if self.min_open else value < self.min)
@@ -198,7 +200,7 @@ class SafeSlave(Fmi2Slave):
         spec = VariableSpec(name, kind, causality, unit, description, lo, hi, lo_open, hi_open, tunable)
         self.specs[name] = spec
         self.values[name] = kind(self.start_values.get(name, start))
-        cls = {float: Real, int: Integer, bool: Boolean}[kind]
+        cls = {float: Real, int: Integer, bool: Boolean, str: String}[kind]
         args: dict[str, Any] = {"description": description, "getter": lambda n=name: self.values[n]}
         if causality == "parameter":
             args.update(causality=Fmi2Causality.parameter,

@@ -29,7 +29,8 @@ from ..experiments import ParkedDrive, experiment, experiment_names
 from ..parameters import Parameters
 from ..profile import Profile
 
-__all__ = ["CONNECTIONS", "DEFAULT_EXPERIMENT", "MAIN_SSP", "SSP_RULE", "experiment_parameters", "write_ssp",
+__all__ = ["CONNECTIONS", "DEFAULT_EXPERIMENT", "GROUND_RECORD", "ground_record_csv", "MAIN_SSP", "SSP_RULE",
+           "experiment_parameters", "write_ssp",
            "write_operated_ssp", "OPERATED_SSP", "OPERATED_COMPONENTS", "OPERATED_CONNECTIONS",
            "write_ssps", "with_start_values", "read_parameter_set", "parameter_set_names", "check_parameter_set",
            "check_library_version", "installed_library_fingerprint", "fmu_library_fingerprint", "SSPError"]
@@ -82,17 +83,23 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     settings of the experiment (``landing``, ``v_max``, ...).
     """
     params = params or Parameters()
-    from ..experiments import EXPERIMENTS
+    from ..experiments import QUAKE_OPERATION, is_operated, is_quake
 
-    if name in EXPERIMENTS and not EXPERIMENTS[name].has_fmu_equivalent:
-        raise ValueError(f"experiment {name}: its ground motion and sway-control operation have no equivalent in "
-                         "the three FMUs' SSP (a ground record is an input of BuildingSway)")
-    sc = experiment(name, params, **settings)
+    quake = is_quake(name)
+    # (an operated experiment's run, before the operation changes it, is its plain experiment's)
+    sc = experiment(name.removesuffix("-operated") if is_operated(name) else name, params, **settings)
     default = Parameters()
     elevator = {k: v for k, v in params.as_dict().items() if v != getattr(default, k)}
     drive = sc.drive
     elevator["drive.l"] = float(drive.l_start)
-    building = {"excitation": 1, "T1": sc.sway.period, "A_roof": sc.sway.amplitude, "t_start": sc.sway.t_start}
+    if quake:
+        user_file = settings.get("ground_csv") or ""
+        building = {"excitation": 2, "T1": params.T1, "zeta": params.zeta_building,
+                    "participation": params.participation, "modal_mass": params.modal_mass,
+                    "ground.file": str(Path(user_file).resolve()) if user_file else GROUND_RECORD,
+                    "ground.baseline": bool(user_file)}
+    else:
+        building = {"excitation": 1, "T1": sc.sway.period, "A_roof": sc.sway.amplitude, "t_start": sc.sway.t_start}
     if isinstance(drive, ParkedDrive):
         motion = {"parked": True, "l_start": drive.l_start}
     elif isinstance(drive, Profile):
@@ -101,11 +108,38 @@ def experiment_parameters(name: str, params: Parameters | None = None,
                   "t_start": drive.t_start}
     else:  # pragma: no cover - the named experiments use these two
         raise ValueError(f"experiment {name}: drive {drive!r} has no FMU equivalent")
-    return {"elevator": elevator, "building": building, "drive": motion}
+    values = {"elevator": elevator, "building": building, "drive": motion}
+    if is_operated(name):
+        op = dict(QUAKE_OPERATION)
+        values["operation"] = {"T1": params.T1, "sensor": {"displacement": 1, "acceleration": 2}[op.pop("sensor")],
+                               **op}
+    return values
+
+
+GROUND_RECORD = "ground.csv"
+"""The file name of the ground record a quake experiment's BuildingSway copy ships in its resources (its
+``ground.file``)."""
+
+
+def ground_record_csv(name: str, params: Parameters | None = None, **settings) -> bytes | None:
+    """The ground record of a quake experiment whose BuildingSway reads :data:`GROUND_RECORD` (the seeded synthetic
+    motion, :func:`elevator_sway.experiments.quake_ground_motion`) as CSV bytes, time [s] and acceleration [m/s2]
+    with every digit (it reads back bit for bit); None for an experiment without one, or one whose record is the
+    user's file (``ground_csv``, which BuildingSway reads itself)."""
+    from ..experiments import is_operated, is_quake
+
+    if not is_quake(name) or settings.get("ground_csv"):
+        return None
+    sway = experiment(name.removesuffix("-operated") if is_operated(name) else name, params, **settings).sway
+    lines = ["# the ground acceleration record of experiment " + name, "time,acceleration"]
+    lines += [f"{t!r},{a!r}" for t, a in zip(sway.t.tolist(), sway.ground_a.tolist())]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def _value_element(parent: ET.Element, value) -> None:
-    if isinstance(value, bool):
+    if isinstance(value, str):
+        ET.SubElement(parent, f"{{{NS['ssv']}}}String", value=value)
+    elif isinstance(value, bool):
         ET.SubElement(parent, f"{{{NS['ssv']}}}Boolean", value="true" if value else "false")
     elif isinstance(value, int):
         ET.SubElement(parent, f"{{{NS['ssv']}}}Integer", value=str(value))
@@ -158,23 +192,30 @@ def _ssd(fmu_vars: dict[str, dict[str, str]], name: str, stop_time: float, compo
 
 
 def _start_text(kind: str, value) -> str:
+    if kind == "String":
+        return str(value)
     if kind == "Boolean":
         return "true" if value else "false"
     return str(int(value)) if kind == "Integer" else repr(float(value))
 
 
 def _start_value(kind: str, text: str):
+    if kind == "String":
+        return text
     if kind == "Boolean":
         return text in ("true", "1")
     return int(text) if kind == "Integer" else float(text)
 
 
-def with_start_values(fmu: Path, values: dict[str, float | int | bool], tag: str) -> bytes:
+def with_start_values(fmu: Path, values: dict[str, float | int | bool | str], tag: str,
+                      resources: dict[str, bytes] | None = None) -> bytes:
     """The FMU at ``fmu`` as bytes, with the start values ``values`` where they differ from its own.
 
-    Unchanged if none differ. Otherwise the copy carries them in ``resources/start_values.json`` (read by the
-    FMU when it is instantiated, :data:`elevator_sway.fmu.slave.START_VALUES`) and in its modelDescription.xml,
-    with a GUID of its own (uuid5 of the original GUID and ``tag``).
+    Unchanged if none differ and ``resources`` is empty. Otherwise the copy carries them in
+    ``resources/start_values.json`` (read by the FMU when it is instantiated,
+    :data:`elevator_sway.fmu.slave.START_VALUES`) and in its modelDescription.xml, with a GUID of its own (uuid5 of
+    the original GUID and ``tag``), and the files ``resources`` ({name in the resources folder: bytes}, such as a
+    ground record).
     """
     import json
     import uuid
@@ -195,13 +236,14 @@ def with_start_values(fmu: Path, values: dict[str, float | int | bool], tag: str
     unknown = set(values) - {sv.get("name") for sv in root.iter("ScalarVariable")}
     if unknown:
         raise ValueError(f"{fmu.name} has no variable(s) {sorted(unknown)}")
-    if not changed:
+    if not changed and not resources:
         return fmu.read_bytes()
     root.set("guid", "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"{root.get('guid')}/{tag}")) + "}")
     ET.indent(root, space="  ")
     entries = [(n, b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
                 if n == "modelDescription.xml" else d) for n, d in entries]
     entries.append(("resources/start_values.json", json.dumps(changed, indent=1, sort_keys=True).encode()))
+    entries += [(f"resources/{n}", d) for n, d in (resources or {}).items()]
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
         for n, d in entries:
@@ -210,10 +252,12 @@ def with_start_values(fmu: Path, values: dict[str, float | int | bool], tag: str
 
 
 def _write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str, set_name: str,
-               values: dict[str, dict], components: dict[str, str], connections) -> Path:
+               values: dict[str, dict], components: dict[str, str], connections,
+               resources: dict[str, dict[str, bytes]] | None = None) -> Path:
     """Write an SSP of ``components`` (component -> FMU model) wired by ``connections``: the SSD, each FMU with
-    the start values ``values[component]`` and its parameter set ``ssv/<component>/<set_name>.ssv``. The file
-    appears whole or not at all. Returns the path."""
+    the start values ``values[component]`` (and the files ``resources[component]`` in its resources folder) and
+    its parameter set ``ssv/<component>/<set_name>.ssv``. The file appears whole or not at all. Returns the
+    path."""
     from fmpy import read_model_description
 
     path = Path(path)
@@ -231,8 +275,8 @@ def _write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: 
                                                    components, connections))
             for comp, model in components.items():
                 # an FMU is a deflated archive already: stored as it is
-                z.writestr(f"resources/{model}.fmu", with_start_values(Path(fmus[model]), values[comp], set_name),
-                           compress_type=zipfile.ZIP_STORED)
+                fmu = with_start_values(Path(fmus[model]), values[comp], set_name, (resources or {}).get(comp))
+                z.writestr(f"resources/{model}.fmu", fmu, compress_type=zipfile.ZIP_STORED)
                 z.writestr(f"ssv/{comp}/{set_name}.ssv", _parameter_set(set_name, values[comp]))
         os.replace(tmp, path)
     except BaseException:
@@ -246,10 +290,17 @@ def write_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: s
 
     One ParameterBinding per component (``ssv/<component>/<experiment>.ssv``, the set named after the
     experiment), and FMUs whose start values are the experiment's (:func:`with_start_values`): see
-    :data:`SSP_RULE`. Raises ValueError for an experiment the FMUs cannot run.
+    :data:`SSP_RULE`. A quake experiment's BuildingSway copy ships its ground record (:func:`ground_record_csv`)
+    in its resources as :data:`GROUND_RECORD`, its ``ground.file``; an operated one has the four FMUs
+    (:data:`OPERATED_COMPONENTS`, :data:`OPERATED_CONNECTIONS`). Raises ValueError for an experiment the FMUs
+    cannot run.
     """
-    return _write_ssp(path, fmus, experiment_name, experiment_name, experiment_parameters(experiment_name),
-                      COMPONENTS, CONNECTIONS)
+    values = experiment_parameters(experiment_name)
+    record = ground_record_csv(experiment_name)
+    operated = "operation" in values
+    return _write_ssp(path, fmus, experiment_name, experiment_name, values,
+                      OPERATED_COMPONENTS if operated else COMPONENTS, OPERATED_CONNECTIONS if operated else CONNECTIONS,
+                      None if record is None else {"building": {GROUND_RECORD: record}})
 
 
 def write_operated_ssp(path: str | os.PathLike, fmus: dict[str, Path], experiment_name: str = DEFAULT_EXPERIMENT,
@@ -270,10 +321,6 @@ def write_ssps(folder: str | os.PathLike, fmus: dict[str, Path]) -> list[Path]:
     folder = Path(folder)
     paths = [write_ssp(folder / MAIN_SSP, fmus, DEFAULT_EXPERIMENT)]
     for name in experiment_names():
-        try:
-            experiment_parameters(name)
-        except ValueError:  # the quake experiments (a ground record has no SSP of its own)
-            continue
         paths.append(write_ssp(folder / f"{name}.ssp", fmus, name))
     return paths
 
@@ -350,7 +397,7 @@ _MAX_SSV_BYTES = 1 << 20
 def read_parameter_set(data: bytes, source: str = "<ssv>") -> tuple[str, dict[str, float | int | bool]]:
     """Parse an .ssv parameter set; returns (set name, {parameter: value}).
 
-    Only ssv:Real, ssv:Integer and ssv:Boolean values are accepted. Refuses (SSPError, naming ``source``, the
+    Only ssv:Real, ssv:Integer, ssv:Boolean and ssv:String values are accepted. Refuses (SSPError, naming ``source``, the
     line and the element) a DOCTYPE or entity declaration, a file over 1 MiB, a missing name or value, a
     non-finite or non-numeric value, and duplicate parameters.
     """
@@ -402,9 +449,11 @@ def read_parameter_set(data: bytes, source: str = "<ssv>") -> tuple[str, dict[st
                 if text not in ("true", "false", "1", "0"):
                     raise ValueError("not a Boolean")
                 value = text in ("true", "1")
+            elif kind == "String":
+                value = text
             else:
                 raise SSPError(f"{source}: line {line_of(name)}: parameter {name!r}: ssv:{kind} is not supported "
-                               "(Real, Integer, Boolean)")
+                               "(Real, Integer, Boolean, String)")
         except ValueError as e:
             raise SSPError(f"{source}: line {line_of(name)}: parameter {name!r}: value {text!r} is invalid "
                            f"for ssv:{kind} ({e})") from None
