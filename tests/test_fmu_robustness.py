@@ -261,3 +261,8 @@ def test_cosim_cli_writes_csv_inside_out_only(fmu_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["stationary-top-cosim.csv", "stationary-top-cosim.png"]
     assert sorted(p.name for p in Path(tmp_path).iterdir()) == ["o"]
+    r = subprocess.run([sys.executable, "-m", "elevator_sway.cli", "cosim", "stationary-top", "--duration", "0.2",
+                        "--out", str(tmp_path / "n"), "--fmu-dir", str(fmu_dir), "--quiet", "--no-plot"],
+                       capture_output=True, text=True, cwd=tmp_path, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "n").iterdir()) == ["stationary-top-cosim.csv"]

@@ -22,7 +22,7 @@ from .simulate import simulate
 from .solver import DivergenceError, InputError
 
 __all__ = ["main", "parse_sets", "output_stem", "print_summary", "summary_of_result", "summary_of_extremes",
-           "announce_compile", "write_plot", "PLOTS"]
+           "announce_compile", "write_plot", "PLOTS", "add_plot_arguments", "plot_paths", "wrote"]
 
 
 def did_you_mean(name: str, known) -> str:
@@ -237,8 +237,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     scenario = experiment(args.experiment, params, **settings)
     apply_sway_files(scenario, params, args)
     stem = output_stem(args.experiment, args.set, args.sway_csv, args.name, args.ground_csv, args.wind_csv)
-    csv_path, png_path = (output_paths(args.out, stem) if args.plot != "none"
-                          else output_paths(args.out, stem, (".csv",)) + [None])
+    csv_path, png_path = plot_paths(args.out, stem, args.plot)
     announce_compile()
     if args.stream or scenario.duration > STREAM_ABOVE:
         return _run_streamed(args, params, scenario, csv_path, png_path)
@@ -249,12 +248,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
                   f"simulated {result.time[-1]:.2f} s in {result.wall_time:.2f} s wall (real-time factor "
                   f"{result.real_time_factor:.0f}), dt = {result.dt:.4g} s (stability bound {result.dt_max:.3g} s, "
                   f"{result.dt_limiter})",
-                  *summary_of_result(result), _wrote(csv_path, png_path))
+                  *summary_of_result(result), wrote(csv_path, png_path))
     return 0
 
 
 PLOTS = ("fast", "full", "none")
 """``--plot``: the figure drawn by Pillow (:mod:`.quickplot`, the default), by matplotlib, or none."""
+
+
+def add_plot_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--plot fast|full|none`` and ``--no-plot`` (of ``run`` and ``cosim``)."""
+    parser.add_argument("--plot", choices=PLOTS, default="fast",
+                        help="the PNG: fast (drawn without matplotlib, default), full (matplotlib) or none")
+    parser.add_argument("--no-plot", dest="plot", action="store_const", const="none", help="no PNG (--plot none)")
+
+
+def plot_paths(out: str, stem: str, how: str) -> tuple[Path, Path | None]:
+    """(CSV, PNG or None for ``--plot none``) of a run, from :func:`output_paths`."""
+    if how == "none":
+        return output_paths(out, stem, (".csv",))[0], None
+    csv_path, png_path = output_paths(out, stem)
+    return csv_path, png_path
 
 
 def write_plot(result, png_path: Path | None, how: str = "fast", note: str | None = None) -> None:
@@ -272,7 +286,8 @@ def write_plot(result, png_path: Path | None, how: str = "fast", note: str | Non
         raise ParameterError(f"--plot {how!r}: one of {', '.join(PLOTS)}")
 
 
-def _wrote(csv_path: Path, png_path: Path | None, plotted: str = "") -> str:
+def wrote(csv_path: Path, png_path: Path | None, plotted: str = "") -> str:
+    """The summary's last line: ``wrote CSV and PNG`` (``plotted`` after the PNG), or ``wrote CSV``."""
     return f"wrote {csv_path}" + ("" if png_path is None else f" and {png_path}{plotted}")
 
 
@@ -303,7 +318,7 @@ def _run_streamed(args, params, scenario, csv_path: Path, png_path: Path) -> int
                   f"{result.scenario.duration / result.wall_time:.0f}), {result.rows_written} rows; F_lowpass20Hz "
                   "is computed for in-memory runs only",
                   *summary_of_extremes(result.peaks_all),
-                  _wrote(csv_path, png_path, f" (the plot shows {'every row' if every == 1 else f'1 row in {every}'})"))
+                  wrote(csv_path, png_path, f" (the plot shows {'every row' if every == 1 else f'1 row in {every}'})"))
     return 0
 
 
@@ -462,9 +477,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", type=float, help="simulated time [s] (default: the experiment's)")
     run.add_argument("--output-interval", type=float, help="sample spacing of the CSV [s] (default 0.005)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
-    run.add_argument("--plot", choices=PLOTS, default="fast",
-                     help="the PNG: fast (drawn without matplotlib, default), full (matplotlib) or none")
-    run.add_argument("--no-plot", dest="plot", action="store_const", const="none", help="no PNG (--plot none)")
+    add_plot_arguments(run)
     add_sway_file_arguments(run)
     run.add_argument("--stream", action="store_true",
                      help=f"stream the CSV to disk piece by piece (automatic above {STREAM_ABOVE:g} s simulated)")

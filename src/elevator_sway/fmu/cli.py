@@ -17,7 +17,7 @@ __all__ = ["DESCRIPTION", "add_arguments", "run"]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from ..cli import _experiment_arg
+    from ..cli import _experiment_arg, add_plot_arguments
 
     parser.add_argument("experiment", type=_experiment_arg, metavar="EXPERIMENT",
                         help="experiment name (elevator-sway experiments)")
@@ -33,17 +33,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stream", action="store_true",
                         help="stream the CSV to disk piece by piece (automatic above 600 s simulated)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_plot_arguments(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..cli import (
         STREAM_ABOVE,
-        output_paths,
         output_stem,
         parse_sets,
+        plot_paths,
         print_summary,
         summary_of_extremes,
         summary_of_result,
+        write_plot,
+        wrote,
     )
     from ..experiments import experiment, is_operated
     from ..parameters import Parameters
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         settings["duration"] = args.duration
     duration = experiment(args.experiment, params, **settings).duration
     stem = args.name or output_stem(args.experiment, args.set) + "-cosim"
-    csv, png = output_paths(args.out, output_stem(args.experiment, name=stem))
+    csv, png = plot_paths(args.out, output_stem(args.experiment, name=stem), args.plot)
     common = dict(step=args.step, output_interval=args.output_interval, fmu_dir=args.fmu_dir,
                   progress=False if args.quiet else None, **settings)
     try:
@@ -73,12 +76,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"elevator-sway: co-simulation failed: {e}", file=sys.stderr)
         return 3
     fmus = "four FMUs" if is_operated(args.experiment) else "three FMUs"
-    res.plot(png, note=f"co-simulated: {fmus}, {args.step:g} s communication step")
+    write_plot(res, png, args.plot, note=f"co-simulated: {fmus}, {args.step:g} s communication step")
     print_summary(f"{args.experiment}: {res.scenario.description} (co-simulated: {fmus}"
                   f"{', streamed to disk' if streamed else ''})",
                   f"co-simulated {duration:.2f} s in {res.wall_time:.2f} s wall (real-time factor "
                   f"{duration / res.wall_time:.0f}), communication step {args.step:g} s, smallest Zhai step "
                   f"{res.dt:.4g} s" + ("; F_lowpass20Hz is computed for in-memory runs only" if streamed else ""),
-                  *summary, f"wrote {csv} and {png}")
+                  *summary, wrote(csv, png))
     return 0
 
