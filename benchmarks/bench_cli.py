@@ -17,7 +17,7 @@
 
 The command and the stages run with Python's bytecode cache written and read as in a normal installation (the
 variable ``PYTHONDONTWRITEBYTECODE`` is dropped for them): without ``.pyc`` files every run would also compile
-the package's sources (about 0.2 s CPU).
+the package's sources (about 0.06 s CPU more).
 
     python benchmarks/bench_cli.py [--runs N] [--experiment NAME]
 

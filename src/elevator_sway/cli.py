@@ -102,7 +102,7 @@ def announce_compile() -> None:
     from ._jitcache import will_compile
 
     if will_compile(solver.advance):
-        print("compiling kernels, once per installation, ~25 s ...", file=sys.stderr, flush=True)
+        print("compiling kernels, once per installation, ~20 s ...", file=sys.stderr, flush=True)
 
 
 def summary_of_result(result) -> tuple[dict, dict | None, dict]:
