@@ -48,11 +48,40 @@ def test_ticks_are_matplotlibs_maxnlocator_ticks(lo, hi, bins):
 
 
 def test_tick_labels_carry_the_decimals_their_step_needs():
-    assert quickplot.tick_labels(np.array([0.0, 2.5, 5.0, 7.5, 10.0])) == ["0.0", "2.5", "5.0", "7.5", "10.0"]
-    assert quickplot.tick_labels(np.array([0.0, 20.0, 40.0])) == ["0", "20", "40"]
-    assert quickplot.tick_labels(np.array([-0.5, 0.0, 0.5])) == ["\u22120.5", "0.0", "0.5"]
-    assert quickplot.tick_labels(np.array([-0.25, -0.0, 0.25])) == ["\u22120.25", "0.00", "0.25"]
-    assert quickplot.tick_labels(np.array([0.0, 5000.0, 10000.0])) == ["0", "5000", "10000"]
+    def labels(ticks):
+        text, scale = quickplot.tick_labels(np.array(ticks))
+        assert scale == ""
+        return text
+
+    assert labels([0.0, 2.5, 5.0, 7.5, 10.0]) == ["0.0", "2.5", "5.0", "7.5", "10.0"]
+    assert labels([0.0, 20.0, 40.0]) == ["0", "20", "40"]
+    assert labels([-0.5, 0.0, 0.5]) == ["\u22120.5", "0.0", "0.5"]
+    assert labels([-0.25, -0.0, 0.25]) == ["\u22120.25", "0.00", "0.25"]
+    assert labels([0.0, 5000.0, 10000.0]) == ["0", "5000", "10000"]
+
+
+def test_tiny_and_huge_ticks_are_multiples_of_a_power_of_ten():
+    """Below 1e-5 and from 1e6 up (matplotlib's default limits) the labels stay short and the power is given."""
+    assert quickplot.tick_labels(np.array([-2e-13, -1e-13, 0.0, 1e-13, 2e-13])) == (
+        ["\u22122", "\u22121", "0", "1", "2"], "1e\u221213")
+    assert quickplot.tick_labels(np.array([0.0, 2.5e6, 5e6, 7.5e6, 1e7])) == (
+        ["0.00", "0.25", "0.50", "0.75", "1.00"], "1e7")
+    assert quickplot.tick_labels(np.array([-5e-6, 0.0, 5e-6])) == (["\u22125", "0", "5"], "1e\u22126")
+    assert quickplot.tick_labels(np.array([-2e-5, 0.0, 2e-5]))[1] == ""
+
+
+def test_a_run_without_sway_keeps_its_labels_inside_the_figure(tmp_path):
+    """No sway: the rope midpoint is round-off (about 1e-13 m); its tick labels stay short, so the y label is
+    drawn and nothing is cut at the left edge."""
+    res = es.simulate("stationary-bottom", es.Parameters(A_roof=0.0), duration=1.0, progress=False)
+    assert 0 < np.max(np.abs(res["rope.y_mid"])) < 1e-9
+    img = np.asarray(Image.open(quickplot.write_png(res, tmp_path / "z.png")).convert("RGB"))
+    m = margins(figure_spec(res))
+    axes_h = (m["top"] - m["bottom"]) / (3 + 2 * m["hspace"]) * 880
+    band = slice(round((1 - m["top"]) * 880), round((1 - m["top"]) * 880 + axes_h))
+    dark = img[band].sum(axis=-1) < 384
+    assert dark[:, :4].sum() == 0, "something is cut at the left edge"
+    assert dark[:, 4:round(m["left"] * 990) - 30].sum() > 100, "no y label left of the tick labels"
 
 
 def test_dashes_cover_about_their_share_of_the_line():

@@ -65,11 +65,23 @@ def nice_ticks(lo: float, hi: float, bins: int) -> np.ndarray:
     return np.arange(first, last + 1) * step
 
 
-def tick_labels(ticks: np.ndarray) -> list[str]:
+SCI_BELOW, SCI_FROM = -5, 6
+"""Ticks whose largest magnitude is below 1e-5 or from 1e6 up are labelled as multiples of a power of ten,
+written at the axis' end (matplotlib's default ``axes.formatter.limits``)."""
+
+
+def tick_labels(ticks: np.ndarray) -> tuple[list[str], str]:
     """The ticks as text with as many decimals as their step needs (``2.5, 5.0, 7.5``; ``0, 20, 40``), a minus
-    sign for negative values."""
+    sign for negative values; ticks below 1e-5 or from 1e6 up in magnitude as multiples of a power of ten.
+    Returns (the labels, that power of ten as text, e.g. ``1e−13``, or an empty string)."""
+    biggest = float(np.max(np.abs(ticks))) if ticks.size else 0.0
+    exponent = math.floor(math.log10(biggest)) if biggest > 0 else 0
+    scale = ""
+    if exponent < SCI_BELOW or exponent >= SCI_FROM:
+        ticks = ticks / 10.0 ** exponent
+        scale = f"1e{exponent}".replace("-", "\u2212")
     if ticks.size < 2:
-        return [f"{v:g}".replace("-", "\u2212") for v in ticks]
+        return [f"{v:g}".replace("-", "\u2212") for v in ticks], scale
     step = float(ticks[1] - ticks[0])
     decimals = 0
     while decimals < 12 and abs(round(step, decimals) - step) > 1e-9 * abs(step):
@@ -80,7 +92,7 @@ def tick_labels(ticks: np.ndarray) -> list[str]:
         if float(text) == 0.0:
             text = text.lstrip("-")
         out.append(text.replace("-", "\u2212"))
-    return out
+    return out, scale
 
 
 def _limits(lines: list[Line], extra: tuple[float, ...] = ()) -> tuple[float, float]:
@@ -202,11 +214,16 @@ def _draw_axes(canvas: _Canvas, panel: Panel, spec: FigureSpec, box, to_x, x_tic
         for xt in to_x(x_ticks):
             canvas.draw.line([xt, y1, xt, y1 + tick], fill="#000000", width=max(1, round(spine)))
         if bottom:
-            for xt, text in zip(to_x(x_ticks), tick_labels(x_ticks)):
+            labels, scale = tick_labels(x_ticks)
+            for xt, text in zip(to_x(x_ticks), labels):
                 canvas.text((xt, y1 + tick + pad), text, "tick", "mt")
+            if scale:
+                canvas.text((x1, y1 + tick + pad + 1.3 * _px(_SIZES_PT["tick"])), scale, "tick", "rt")
     side = x1 if right else x0
     sign = 1 if right else -1
-    labels = tick_labels(y_ticks)
+    labels, scale = tick_labels(y_ticks)
+    if scale:  # above the axis' end, as matplotlib's offset text
+        canvas.text((side, y0 - 0.15 * _px(_SIZES_PT["legend"])), scale, "legend", "rb" if right else "lb")
     for yt, text in zip(to_y(y_ticks), labels):
         canvas.draw.line([side, yt, side + sign * tick, yt], fill="#000000", width=max(1, round(spine)))
         canvas.text((side + sign * (tick + pad), yt), text, "tick", "lm" if right else "rm")
