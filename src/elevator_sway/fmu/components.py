@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from .. import rail, system
-from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION, oscillator_propagator
+from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
@@ -349,20 +349,18 @@ class BuildingComponent:
         self.excitation = excitation
         self.T1, self.A_roof, self.t_start, self.zeta = float(T1), float(A_roof), float(t_start), float(zeta)
         self.participation, self.modal_mass = float(participation), float(modal_mass)
-        self.omega = 2 * math.pi / T1
         # the arrays of the compiled step (kernels.BUILDING_ARRAYS and their fields); t_ref, the time at which the
-        # sine's phase is zero, is t_start, moved by a change of T1
-        cfg = {"modal": 1.0 if excitation == "modal" else 0.0, "A_roof": self.A_roof, "omega": self.omega,
-               "t_start": self.t_start, "zeta": self.zeta, "participation": self.participation,
-               "modal_mass": self.modal_mass, "t_ref": self.t_start,
-               "n_record": 0.0 if record is None else float(np.size(record.t))}
-        self.cfg = np.array([cfg[name] for name in kernels.BUILDING_CFG])
+        # sine's phase is zero, is t_start, moved by a change of T1 (kernels.building_continue)
+        self.cfg = np.zeros(len(kernels.BUILDING_CFG))
+        kernels.building_configure(self.cfg, excitation == "modal", self.T1, self.A_roof, self.t_start, self.zeta,
+                                   self.participation, self.modal_mass)
+        self.cfg[kernels.BC_N_RECORD] = 0.0 if record is None else float(np.size(record.t))
+        self.omega = float(self.cfg[kernels.BC_OMEGA])
         self.state = np.zeros(len(kernels.BUILDING_STATE))
-        self.state[kernels.BS_T] = t0
-        self.state[kernels.BS_CURSOR] = -1.0
+        self.prop = np.zeros(kernels.BP_SIZE)
+        kernels.building_start_state(self.state, self.prop, t0)
         self.inputs = np.zeros(len(kernels.BUILDING_IN))
         self.out = np.zeros(len(kernels.BUILDING_OUT))
-        self.prop = np.zeros(kernels.BP_SIZE)
         # the ground record (times [s], accelerations [m/s2]; one unused sample without a record)
         self.record_t = np.zeros(1) if record is None else np.array(record.t, dtype=np.float64)
         self.record_a = np.zeros(1) if record is None else np.array(record.a, dtype=np.float64)
@@ -395,10 +393,7 @@ class BuildingComponent:
 
     def _set_propagator(self, h: float) -> None:
         """The exact step of the oscillator over h (:func:`elevator_sway.building.oscillator_propagator`)."""
-        p11, p12, p21, p22, g1, g2 = oscillator_propagator(self.omega, self.zeta, h)
-        self.prop[kernels.BP_H] = h
-        self.prop[kernels.BP_PHI:kernels.BP_GAMMA] = p11, p12, p21, p22
-        self.prop[kernels.BP_GAMMA:kernels.BP_SIZE] = g1, g2
+        kernels.building_set_propagator(self.cfg, self.prop, h)
 
     def step(self, t: float, h: float, ground_a: float | None = None, wind_force: float | None = None):
         """Advance from ``t`` to ``t + h`` [s]; ``ground_a`` [m/s2] and ``wind_force`` [N] are held over the step
@@ -440,11 +435,9 @@ class BuildingComponent:
         """
         new = BuildingComponent(self.excitation, T1, A_roof, t_start, zeta, participation, modal_mass, t0=self.time,
                                 record=self.record)
-        new.state[:], new.inputs[:] = self.state, self.inputs
-        if t_start == self.t_start:
-            t, t_ref = self.time, self.cfg[kernels.BC_T_REF]
-            new.cfg[kernels.BC_T_REF] = t - (t - t_ref) * self.omega / new.omega if t > t_ref else t_ref
-        kernels.building_outputs(new.cfg, new.state, new.out)
+        new.state[:], new.inputs[:], new.cfg[:] = self.state, self.inputs, self.cfg
+        kernels.building_continue(new.cfg, new.state, new.prop, new.out, new.T1, new.A_roof, new.t_start, new.zeta,
+                                  new.participation, new.modal_mass)
         return new
 
     def get_state(self) -> dict[str, np.ndarray]:

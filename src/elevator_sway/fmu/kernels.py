@@ -342,10 +342,7 @@ def _building_record_step(tab, t, h, ga_input, wind):
         else:
             length = (t_end if last else nxt) - tau
         if prop[BP_H] != length:
-            p = oscillator_propagator(cfg[BC_OMEGA], cfg[BC_ZETA], length)
-            prop[BP_H] = length
-            for k in range(6):
-                prop[BP_PHI + k] = p[k]
+            building_set_propagator(cfg, prop, length)
         q, q_dot = modal_propagate(prop[BP_PHI:BP_SIZE], q, q_dot, f)
         if last:
             break
@@ -357,6 +354,57 @@ def _building_record_step(tab, t, h, ga_input, wind):
     state[BS_T] = t_end
     building_outputs(cfg, state, out)
     return DONE
+
+
+@njit(cache=True)
+def building_configure(cfg, modal, T1, A_roof, t_start, zeta, participation, modal_mass):
+    """The building's cfg (BUILDING_CFG) for these parameters (``modal`` True: the fundamental-mode oscillator,
+    False: the sine; T1 [s], A_roof [m], t_start [s], zeta, participation, modal_mass [kg]): omega = 2 pi / T1
+    [rad/s], and t_ref = t_start (the sine's phase is zero there)."""
+    cfg[BC_MODAL] = 1.0 if modal else 0.0
+    cfg[BC_A_ROOF] = A_roof
+    cfg[BC_OMEGA] = 2 * math.pi / T1
+    cfg[BC_T_START] = t_start
+    cfg[BC_ZETA] = zeta
+    cfg[BC_PARTICIPATION] = participation
+    cfg[BC_MASS] = modal_mass
+    cfg[BC_T_REF] = t_start
+
+
+@njit(cache=True)
+def building_start_state(state, prop, t0):
+    """The building's state (BUILDING_STATE) at rest at t0 [s], before the ground record's first sample, and no
+    propagator set up."""
+    for i in range(state.size):
+        state[i] = 0.0
+    for i in range(prop.size):
+        prop[i] = 0.0
+    state[BS_T] = t0
+    state[BS_CURSOR] = -1.0
+
+
+@njit(cache=True)
+def building_continue(cfg, state, prop, out, T1, A_roof, t_start, zeta, participation, modal_mass):
+    """New tunable parameters from the building's current time and state, in place (the excitation stays; the
+    outputs are recomputed into ``out``). Sine: a new period keeps the phase the sine has reached (t_ref moves;
+    the roof does not jump), a new amplitude acts at once, a new ``t_start`` restarts the sine there. Modal: q
+    and q' carry over; the new period and damping act from the next step (the propagator is set up afresh)."""
+    t, t_ref, omega, old_start = state[BS_T], cfg[BC_T_REF], cfg[BC_OMEGA], cfg[BC_T_START]
+    building_configure(cfg, cfg[BC_MODAL] != 0.0, T1, A_roof, t_start, zeta, participation, modal_mass)
+    if t_start == old_start:
+        cfg[BC_T_REF] = t - (t - t_ref) * omega / cfg[BC_OMEGA] if t > t_ref else t_ref
+    prop[BP_H] = 0.0
+    building_outputs(cfg, state, out)
+
+
+@njit(cache=True)
+def building_set_propagator(cfg, prop, h):
+    """The modal building's exact step over h [s] into ``prop`` (BUILDING_PROP), for cfg's omega and zeta
+    (:func:`elevator_sway.building.oscillator_propagator`)."""
+    p11, p12, p21, p22, g1, g2 = oscillator_propagator(cfg[BC_OMEGA], cfg[BC_ZETA], h)
+    prop[BP_H] = h
+    prop[BP_PHI], prop[BP_PHI + 1], prop[BP_PHI + 2], prop[BP_PHI + 3] = p11, p12, p21, p22
+    prop[BP_GAMMA], prop[BP_GAMMA + 1] = g1, g2
 
 
 @njit(cache=True)
