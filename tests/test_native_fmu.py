@@ -58,7 +58,8 @@ def _variables(fmu: Path) -> dict[str, dict]:
     for sv in root.find("ModelVariables"):
         typ = sv[0]
         out[sv.get("name")] = {"vr": int(sv.get("valueReference")), "causality": sv.get("causality"),
-                               "type": typ.tag, "unit": typ.get("unit"), "min": typ.get("min"), "max": typ.get("max")}
+                               "type": typ.tag, "unit": typ.get("unit"), "min": typ.get("min"), "max": typ.get("max"),
+                               "variability": sv.get("variability")}
     return out
 
 
@@ -95,6 +96,8 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
             n = native[var]
             assert (n["vr"], n["causality"], n["type"], n["unit"], n["min"], n["max"]) == \
                    (p["vr"], p["causality"], p["type"], p["unit"], p["min"], p["max"]), var
+            if name == "BuildingSway":  # the elevator's and the drive's parameters are frozen: fixed
+                assert n["variability"] == p["variability"], var
     with zipfile.ZipFile(native_dir / "ElevatorRopeCarRail.fmu") as z:
         md = z.read("modelDescription.xml").decode()
     assert f'cpu="{NATIVE_CPU}"' in md and '<Frozen name="k_sr" value="' in md
@@ -393,9 +396,83 @@ def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
     _refused(native_dir, elevator, lambda e: e.initialise(0.0, {"drive.l": 100.123}),
              "drive.l = 100.123 m at the start: this native build froze the parked equilibrium at the landings")
     _refused(native_dir, building, lambda b: b.set({"T1": 0.1}), r"T1 = 0.1 s is outside its range \[0.2, 30\] s")
-    _refused(native_dir, building, lambda b: b.initialise(0.0, {"excitation": 2}),
-             "excitation = 2: this native build has the sine")
+
+    def retune_excitation(b):
+        b.initialise(0.0, {"excitation": 2})
+        b.do_step(0.0, 0.01)
+        b.set({"excitation": 1})
+
+    _refused(native_dir, building, retune_excitation, "excitation is a fixed parameter: it can be set only before")
+
+    def retune_out_of_range(b):
+        b.initialise(0.0)
+        b.do_step(0.0, 0.01)
+        b.set({"T1": 40.0})
+
+    _refused(native_dir, building, retune_out_of_range, r"T1 = 40 s is outside its range \[0.2, 30\] s")
     _refused(native_dir, drive, lambda d: d.set({"v_max": 3.0}), "v_max = 3: this native FMU was built for v_max = 5")
+
+
+_BUILDING_SETS = {500: {"T1": 2.2, "A_roof": 0.3}, 1200: {"t_start": 15.0, "zeta": 0.1},
+                  1900: {"participation": 1.2, "modal_mass": 5e6, "T1": 5.5}, 2500: {"T1": 5.5}}
+
+
+def _building_steps(inst: FMUInstance, k0: int, t: float, k_end: int) -> list[np.ndarray]:
+    """Steps k0 to k_end of the building run (from time t [s]): ground.a and wind.F changing every step, the tunable parameters of
+    _BUILDING_SETS set between communication points (the last to the value it has), the step halved from step
+    2000 on (the modal propagator set up again); rows of (y_roof, v_roof, a_roof)."""
+    read = inst.reader(("y_roof", "v_roof", "a_roof"))
+    rows = []
+    for k in range(k0, k_end):
+        h = 0.01 if k < 2000 else 0.005
+        inst.set(_BUILDING_SETS.get(k, {}))
+        inst.set({"ground.a": 1.5 * math.sin(0.37 * k), "wind.F": 2e5 * math.cos(0.11 * k)})
+        inst.do_step(t, h)
+        rows.append(read())
+        t += h
+    return rows
+
+
+def _building_run(fmu: Path, excitation: int, checkpoint: bool = False) -> np.ndarray:
+    """The building over 3000 steps (_building_steps). ``checkpoint``: the FMU state is taken and serialised
+    after step 1900's sets, before its step (a retune pending), the run continued to its end, then the state
+    deserialised and restored and the rest run again: the rows of that second pass."""
+    inst = FMUInstance(fmu, "building")
+    try:
+        inst.initialise(0.0, {"excitation": excitation, "T1": 3.0, "t_start": 0.25})
+        rows = _building_steps(inst, 0, 0.0, 1900)
+        if not checkpoint:
+            return np.array(rows + _building_steps(inst, 1900, 19.0, 3000))
+        inst.set(_BUILDING_SETS[1900])
+        state = inst.fmu.getFMUstate()
+        blob = inst.fmu.serializeFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        _building_steps(inst, 1900, 19.0, 3000)
+        state = inst.fmu.deSerializeFMUstate(blob)
+        inst.fmu.setFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        return np.array(rows + _building_steps(inst, 1900, 19.0, 3000))
+    finally:
+        inst.free()
+
+
+@pytest.mark.parametrize("excitation", [1, 2])
+def test_building_tuned_mid_run_equals_the_pythonfmu_fmu(native_dir, fmu_dir, excitation):
+    """The native BuildingSway, sine (1) or fundamental mode under ground.a and wind.F (2), with its tunable
+    parameters changed between communication points, equals the pythonfmu FMU bit for bit (the building's
+    kernels use no fastmath: the same IEEE operations and glibc's sin, cos, exp, expm1 in both), also after a
+    serialised FMU state taken with a change pending is restored."""
+    path = native_dir / "BuildingSway.fmu"
+    native = _building_run(path, excitation)
+    python = _building_run(fmu_dir / "BuildingSway.fmu", excitation)
+    assert np.array_equal(native, python)
+    assert np.array_equal(_building_run(path, excitation, checkpoint=True), native)
+    assert np.abs(native[:, 0]).max() > 1e-3 and np.abs(np.diff(native[1190:1210, 0])).max() > 0
+    with zipfile.ZipFile(path) as z:
+        md = ET.fromstring(z.read("modelDescription.xml"))
+    variability = {sv.get("name"): sv.get("variability") for sv in md.find("ModelVariables")}
+    assert [n for n, v in variability.items() if v == "tunable"] == \
+        ["T1", "A_roof", "t_start", "zeta", "participation", "modal_mass"]
 
 
 @pytest.mark.parametrize("damage", ["missing", "truncated", "flipped"])

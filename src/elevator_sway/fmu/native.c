@@ -42,6 +42,7 @@ typedef struct {
 #define F_LO_OPEN 8
 #define F_HI 16
 #define F_HI_OPEN 32
+#define F_TUNABLE 64
 
 #define DONE 1
 #define DECLINED 2
@@ -57,6 +58,10 @@ int XCAT(es_step_, MODEL_IDENTIFIER)(int64_t *table, double a, double b);
 int XCAT(es_start_, MODEL_IDENTIFIER)(int64_t *table, double a, double b);
 #ifdef MODEL_ELEVATORROPECARRAIL
 int es_rule_ElevatorRopeCarRail(int64_t *table, double a, double b);
+#endif
+#ifdef MODEL_BUILDINGSWAY
+int es_setup_BuildingSway(int64_t *table, double h, double unused);  /* the modal propagator for h */
+int es_retune_BuildingSway(int64_t *table, double unused_a, double unused_b); /* kernels.building_continue */
 #endif
 
 /* numba's reference counting stays in the compiled code (NRT_decref on every array view), but every array the
@@ -97,6 +102,7 @@ typedef struct {
     double values[N_VARIABLES]; /* parameters and locals (and the start values of bound variables) */
     double starts[N_VARIABLES]; /* the start values: the modelDescription's, or resources/start_values.json's */
     int has_start_values;
+    int retune_pending;   /* a tunable parameter changed: applied before the next step (as the pythonfmu FMUs) */
     es_resources res;
     int n_entries;
     int64_t *table;
@@ -387,10 +393,11 @@ static void set_defaults(es_instance *c)
     memcpy(c->mutable_block, c->initial_block, c->mutable_size);
     for (int i = 0; i < N_VARIABLES; ++i) {
         c->values[i] = c->starts[i];
-        if (VARIABLES[i].entry >= 0 && VARIABLES[i].causality == 'i') entry_f64(c, VARIABLES[i].entry)[VARIABLES[i].index] = c->starts[i];
+        if (VARIABLES[i].entry >= 0 && (VARIABLES[i].causality == 'i' || VARIABLES[i].causality == 'p')) entry_f64(c, VARIABLES[i].entry)[VARIABLES[i].index] = c->starts[i];
     }
     c->time = 0.0;
     c->failed = 0;
+    c->retune_pending = 0;
     c->state = ST_INSTANTIATED;
 }
 
@@ -505,25 +512,17 @@ static fmi2Status model_step(es_instance *c, double t, double h)
 #endif
 
 #ifdef MODEL_BUILDINGSWAY
+/* BuildingComponent's start, step and retune, all compiled (the parameters are bound to the table's tune entry) */
 static fmi2Status model_start(es_instance *c)
 {
-    double *cfg = entry_f64(c, ES_B_CFG), *state = entry_f64(c, ES_B_STATE), *in = entry_f64(c, ES_B_IN);
-    double excitation = value_of(c, "excitation");
-    if (excitation != 1.0)
-        return fail(c, "excitation = %g: this native build has the sine (excitation = 1) only; the fundamental-mode model (2) needs its propagator, which is not compiled in yet: use the pythonfmu FMU", excitation);
-    double T1 = value_of(c, "T1"), t_start = value_of(c, "t_start");
-    cfg[0] = 0.0;
-    cfg[1] = value_of(c, "A_roof");
-    cfg[2] = 2 * M_PI / T1; /* as BuildingComponent: omega = 2 pi / T1 */
-    cfg[3] = t_start;
-    cfg[4] = value_of(c, "zeta");
-    cfg[5] = value_of(c, "participation");
-    cfg[6] = value_of(c, "modal_mass");
-    cfg[7] = t_start;
-    for (int i = 0; i < 4; ++i) state[i] = 0.0;
-    state[0] = c->time;
-    (void)in;
-    XCAT(es_start_, MODEL_IDENTIFIER)(c->table, 0.0, 0.0);
+    if (es_start_BuildingSway(c->table, c->time, 0.0) != DONE) return fail(c, "the building's start failed");
+    return fmi2OK;
+}
+
+static fmi2Status model_retune(es_instance *c)
+{
+    c->retune_pending = 0;
+    if (es_retune_BuildingSway(c->table, 0.0, 0.0) != DONE) return fail(c, "changing a tunable parameter failed");
     return fmi2OK;
 }
 
@@ -531,7 +530,12 @@ static fmi2Status model_step(es_instance *c, double t, double h)
 {
     double *state = entry_f64(c, ES_B_STATE), *in = entry_f64(c, ES_B_IN);
     if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
+    if (c->retune_pending && model_retune(c) != fmi2OK) return fmi2Error;
     int r = es_step_BuildingSway(c->table, t, h);
+    if (r == NEED_SETUP) { /* the modal oscillator's exact step for a new h (BuildingComponent.step) */
+        if (es_setup_BuildingSway(c->table, h, 0.0) != DONE) return fail(c, "the building's propagator for h = %s s failed", num(h));
+        r = es_step_BuildingSway(c->table, t, h);
+    }
     if (r == DONE) { c->time = state[0]; return fmi2OK; }
     if (!isfinite(in[0])) return fail(c, "ground.a = %s is not finite", num(in[0]));
     if (!isfinite(in[1])) return fail(c, "wind.F = %s is not finite", num(in[1]));
@@ -690,15 +694,21 @@ static fmi2Status set_value(es_instance *c, fmi2ValueReference vr, double x, cha
         if (x == v->start) return fmi2OK;
         return fail(c, "%s = %s: this native FMU was built for %s = %s %s, frozen with the model's setup; rebuild with python build_fmu.py --native --set %s=%s (or use the pythonfmu FMU, where it can be set)", v->name, num(x), v->name, num(v->start), v->unit, v->name, num(x));
     }
-    if (v->causality == 'p' && c->state != ST_INSTANTIATED && c->state != ST_INIT)
-        return fail(c, "%s is a fixed parameter: it can be set only before the end of initialisation", v->name);
+    int retune = 0;
+    if (v->causality == 'p' && c->state != ST_INSTANTIATED && c->state != ST_INIT) {
+        if (!(v->flags & F_TUNABLE))
+            return fail(c, "%s is a fixed parameter: it can be set only before the end of initialisation", v->name);
+        retune = 1; /* a tunable parameter between communication points: applied before the next step */
+    }
     if (!in_range(v, x)) {
         if (!isfinite(x)) return fail(c, "%s = %s %s is not finite", v->name, num(x), v->unit);
         return fail(c, "%s = %s %s is outside its range %s%g, %g%s %s", v->name, num(x), v->unit, (v->flags & F_LO_OPEN) ? "(" : "[", (v->flags & F_LO) ? v->lo : -INFINITY, (v->flags & F_HI) ? v->hi : INFINITY, (v->flags & F_HI_OPEN) ? ")" : "]", v->unit);
     }
     if (type == 'I' && v->causality == 'p' && !strcmp(v->name, "direction") && x != 1.0 && x != -1.0)
         return fail(c, "direction = %g must be 1 (up) or -1 (down)", x);
-    if (v->entry >= 0) entry_f64(c, v->entry)[v->index] = x;
+    double *slot = v->entry >= 0 ? &entry_f64(c, v->entry)[v->index] : &c->values[var_slot(v)];
+    if (retune && x != *slot) c->retune_pending = 1;
+    *slot = x;
     c->values[var_slot(v)] = x;
     return fmi2OK;
 }
@@ -834,6 +844,9 @@ fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *out)
 {
     es_instance *c = comp;
     if (!c || !out) return fmi2Error;
+#ifdef MODEL_BUILDINGSWAY
+    if (c->retune_pending && !c->failed) model_retune(c); /* the saved arrays belong to the saved parameters */
+#endif
     es_state *s = *out ? (es_state *)*out : calloc(1, sizeof *s);
     if (!s) return fail(c, "out of memory");
     if (s->size != c->mutable_size) { free(s->block); s->block = malloc(c->mutable_size ? c->mutable_size : 8); s->size = c->mutable_size; }
@@ -854,6 +867,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state)
     memcpy(c->mutable_block, s->block, c->mutable_size);
     memcpy(c->values, s->values, sizeof c->values);
     c->time = s->time; c->state = s->state; c->failed = s->failed;
+    c->retune_pending = 0;
     return fmi2OK;
 }
 

@@ -39,7 +39,8 @@ import numpy as np
 
 __all__ = ["NATIVE_CPU", "NATIVE_FMUS", "build_native", "frozen_parameters", "undefined_symbols",
            "ALLOWED_UNDEFINED", "read_resources", "RESOURCE_FILE", "MAX_SPAN_CELLS", "PLATFORMS",
-           "available_platforms", "dll_imports", "dll_exports", "ALLOWED_WIN64_IMPORTS", "WIN64_TESTED"]
+           "available_platforms", "dll_imports", "dll_exports", "ALLOWED_WIN64_IMPORTS", "WIN64_TESTED",
+           "BUILDING_TUNE"]
 
 NATIVE_CPU = "x86-64-v3"
 """The CPU target of the native binaries (and of numba's IR for them): x86-64 with AVX2 and FMA."""
@@ -69,7 +70,7 @@ _F64, _I64 = 0, 1
 # ---- 1. the kernels' IR ----------------------------------------------------------------------------------
 _ENTRIES = {  # FMU: (C entry point, what to compile) -- written out in _write_ir
     "ElevatorRopeCarRail": ("es_step", "es_start", "es_rule"),
-    "BuildingSway": ("es_step", "es_start"),
+    "BuildingSway": ("es_step", "es_start", "es_setup", "es_retune"),
     "ElevatorDrive": ("es_step", "es_start"),
 }
 
@@ -90,20 +91,40 @@ def _write_ir(folder: str) -> None:
     def elevator_rule(tab, which, _):
         return k.elevator_input_rule(carray(tab, (3 * k.E_ENTRIES,)), int(which))
 
-    def building_start(tab, _a, _b):
-        t = carray(tab, (3 * k.B_ENTRIES,))
-        k.building_outputs(k.f64_1d(t, k.B_CFG), k.f64_1d(t, k.B_STATE), k.f64_1d(t, k.B_OUT))
+    # the building's table has one entry more than the kernels': the variables of BUILDING_TUNE, which the FMU's
+    # parameters are bound to
+    def building_start(tab, t0, _):  # a BuildingComponent at t0 for the parameters
+        t = carray(tab, (3 * (k.B_ENTRIES + 1),))
+        cfg, state, prop, p = (k.f64_1d(t, k.B_CFG), k.f64_1d(t, k.B_STATE), k.f64_1d(t, k.B_PROP),
+                               k.f64_1d(t, k.B_ENTRIES))
+        k.building_configure(cfg, p[0] == 2.0, p[1], p[2], p[3], p[4], p[5], p[6])
+        k.building_start_state(state, prop, t0)
+        k.building_outputs(cfg, state, k.f64_1d(t, k.B_OUT))
+        return DONE
+
+    def building_setup(tab, h, _):  # BuildingComponent.step's NEED_SETUP
+        t = carray(tab, (3 * (k.B_ENTRIES + 1),))
+        k.building_set_propagator(k.f64_1d(t, k.B_CFG), k.f64_1d(t, k.B_PROP), h)
+        return DONE
+
+    def building_retune(tab, _a, _b):  # BuildingComponent.continued
+        t = carray(tab, (3 * (k.B_ENTRIES + 1),))
+        p = k.f64_1d(t, k.B_ENTRIES)
+        k.building_continue(k.f64_1d(t, k.B_CFG), k.f64_1d(t, k.B_STATE), k.f64_1d(t, k.B_PROP),
+                            k.f64_1d(t, k.B_OUT), p[1], p[2], p[3], p[4], p[5], p[6])
         return DONE
 
     def drive_start(tab, _a, _b):
         k.drive_outputs(carray(tab, (3 * k.D_ENTRIES,)))
         return DONE
 
-    elevator_start, elevator_rule, building_start, drive_start = (
-        cfunc(STEP_SIGNATURE)(f) for f in (elevator_start, elevator_rule, building_start, drive_start))
+    elevator_start, elevator_rule, building_start, building_setup, building_retune, drive_start = (
+        cfunc(STEP_SIGNATURE)(f) for f in (elevator_start, elevator_rule, building_start, building_setup,
+                                           building_retune, drive_start))
     functions = {("ElevatorRopeCarRail", "es_step"): k._elevator_fast, ("ElevatorRopeCarRail", "es_start"): elevator_start,
                  ("ElevatorRopeCarRail", "es_rule"): elevator_rule, ("BuildingSway", "es_step"): k._building_fast,
-                 ("BuildingSway", "es_start"): building_start, ("ElevatorDrive", "es_step"): k._drive_fast,
+                 ("BuildingSway", "es_start"): building_start, ("BuildingSway", "es_setup"): building_setup,
+                 ("BuildingSway", "es_retune"): building_retune, ("ElevatorDrive", "es_step"): k._drive_fast,
                  ("ElevatorDrive", "es_start"): drive_start}
     for (fmu, entry), fn in functions.items():
         lib = fn._library
@@ -272,12 +293,18 @@ def _drive_arrays(params):
     return arrays, frozen, ends
 
 
-def _building_arrays():
+BUILDING_TUNE = ("excitation", "T1", "A_roof", "t_start", "zeta", "participation", "modal_mass")
+"""The native BuildingSway's parameters, bound to one more entry of its table (read by its start and retune)."""
+
+
+def _building_arrays(slave):
     from . import kernels
     from .components import BuildingComponent
 
     b = BuildingComponent()
-    return [(name, _MUTABLE, a) for name, a in zip(kernels.BUILDING_ARRAYS, b._arrays._arrays)]
+    tune = np.array([float(slave.values[n]) for n in BUILDING_TUNE])
+    return [(name, _MUTABLE, a) for name, a in zip(kernels.BUILDING_ARRAYS, b._arrays._arrays)] + \
+        [("tune", _MUTABLE, tune)]
 
 
 def fnv1a64(data: bytes) -> int:
@@ -371,7 +398,8 @@ def _variables(name: str, slave, frozen: dict, settable: set, bound: dict) -> li
         var = {"name": vname, "vr": vr, "type": kind, "causality": spec.causality, "unit": spec.unit,
                "description": spec.description, "min": spec.min, "max": spec.max, "lo_open": spec.min_open,
                "hi_open": spec.max_open, "start": float(start), "frozen": vname in frozen,
-               "settable": vname in settable or spec.causality == "input", "entry": -1, "index": 0}
+               "settable": vname in settable or spec.causality == "input", "entry": -1, "index": 0,
+               "tunable": bool(spec.tunable) and vname in settable}
         if vname in bound:
             var["entry"], var["index"] = bound[vname]
         out.append(var)
@@ -395,7 +423,8 @@ def _header(name: str, guid: str, variables: list[dict], constants: dict) -> str
     rows = []
     for v in variables:
         flags = (1 if v["settable"] else 0) | (2 if v["frozen"] else 0) | (4 if v["min"] is not None else 0) \
-            | (8 if v["lo_open"] else 0) | (16 if v["max"] is not None else 0) | (32 if v["hi_open"] else 0)
+            | (8 if v["lo_open"] else 0) | (16 if v["max"] is not None else 0) | (32 if v["hi_open"] else 0) \
+            | (64 if v["tunable"] else 0)
         rows.append(f"  {{{v['vr']}, '{v['type']}', '{v['causality'][0]}', {flags}, {v['entry']}, {v['index']}, "
                     f"{_c_double(v['start'])}, {_c_double(v['min'])}, {_c_double(v['max'])}, "
                     f"{_c_string(v['name'])}, {_c_string(v['unit'])}}},")
@@ -438,7 +467,7 @@ def _model_description(name: str, cls, slave, variables: list[dict], guid: str, 
         causality = v["causality"]
         attrs = {"name": v["name"], "valueReference": str(v["vr"]), "causality": causality}
         if causality == "parameter":
-            attrs.update(variability="fixed", initial="exact")
+            attrs.update(variability="tunable" if v["tunable"] else "fixed", initial="exact")
         elif causality == "input":
             attrs.update(variability="continuous" if v["type"] == "R" else "discrete")
         elif causality == "output":
@@ -621,11 +650,13 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 from . import kernels
                 bound = {"ground.a": (kernels.B_IN, 0), "wind.F": (kernels.B_IN, 1), "y_roof": (kernels.B_OUT, 0),
                          "v_roof": (kernels.B_OUT, 1), "a_roof": (kernels.B_OUT, 2)}
-                arrays = _building_arrays()
+                bound.update({n: (kernels.B_ENTRIES, i) for i, n in enumerate(BUILDING_TUNE)})
+                arrays = _building_arrays(slave)
                 frozen = {}
-                settable = {"excitation", "T1", "A_roof", "t_start", "zeta", "participation", "modal_mass"}
-                note = ("Native build (no Python): the parameters are set before initialisation (fixed); the "
-                        f"sine excitation only (excitation = 2 is refused in this build); compiled for {cpu}")
+                settable = set(BUILDING_TUNE)
+                note = ("Native build (no Python): nothing is frozen; both excitations (the sine, and the "
+                        "fundamental mode driven by ground.a and wind.F); the tunable parameters change between "
+                        f"communication points as in the pythonfmu FMU; compiled for {cpu}")
                 constants = {"ES_B_CFG": kernels.B_CFG, "ES_B_STATE": kernels.B_STATE, "ES_B_IN": kernels.B_IN,
                              "ES_B_OUT": kernels.B_OUT}
             else:
