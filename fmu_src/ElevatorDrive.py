@@ -44,13 +44,15 @@ class ElevatorDrive(SafeSlave):
         self.declare("parked", "parameter", True, "1", "true (the default experiment, stationary-bottom): the car "
                      "stands at l_start and the run parameters are ignored; false: the run", kind=bool)
         self.declare("command.l", "input", 0.0, "m", "target rope length commanded by the sway-control operation "
-                     "(SwayOperation command.l; 0 = none): acted on once the car stands still, by a run with v_max "
-                     "and a_max", 0.0, 2000.0)
+                     "(SwayOperation command.l; 0 = none): in flight, a stop there if it lies at or beyond l_brake "
+                     "in the direction of travel; else, once the car stands still, a run with v_max and a_max", 0.0, 2000.0)
         self.declare("l", "output", 0.0, "m", "rope length from the sheave to the car")
         self.declare("v", "output", 0.0, "m/s", "car speed dl/dt, > 0 going down")
         self.declare("a", "output", 0.0, "m/s2", "car acceleration dv/dt")
         self.declare("jerk", "output", 0.0, "m/s3", "car jerk da/dt")
         self.declare("l_stop", "output", 0.0, "m", "rope length at which the car will next stand still")
+        self.declare("l_brake", "output", 0.0, "m", "nearest rope length at which the car can come to rest within "
+                     "its limits (a command.l at or beyond it in the direction of travel re-plans the run in flight)")
         self.component = None
 
     def initialise(self) -> None:
@@ -60,7 +62,7 @@ class ElevatorDrive(SafeSlave):
         self.component = DriveComponent(v["l_start"], v["l_total"], v["t_total"], v["v_max"], v["a_max"],
                                         DIRECTIONS[v["direction"]], v["t_start"], t0=self.time, parked=v["parked"])
         self.component.inputs[0] = v["command.l"]
-        for i, name in enumerate(("l", "v", "a", "jerk", "l_stop")):
+        for i, name in enumerate(("l", "v", "a", "jerk", "l_stop", "l_brake")):
             self.bind(name, self.component.out, i)
         self.bind("command.l", self.component.inputs, 0)
 

@@ -1,9 +1,10 @@
 """SwayOperation FMU: the sway-control operation (issue 17) that parks the car at a safe landing after a large sway.
 
 A thin adapter over :class:`elevator_sway.operation.SwayOperation`. Inputs: the roof motion (y_roof, a_roof, from
-BuildingSway) and where the car will next stand still (l_stop, from ElevatorDrive). Output: command.l, the rope
+BuildingSway), where the car will next stand still (l_stop) and the nearest point at which it can (l_brake), both
+from ElevatorDrive: the target is the nearest safe landing ahead (:meth:`SwayOperation.target`). Output: command.l, the rope
 length of the landing the car is sent to (0 = normal service), which ElevatorDrive takes as its input command.l.
-The safe landings are those the resonance map rates safe for the building period T1 (score <= max_score,
+The safe landings are those the resonance map rates for the building period T1 at score <= max_score (0.3,
 :func:`elevator_sway.operation.safe_landings`), computed at initialisation for the default Parameters' hoistway,
 rope, car and rails with that T1; an empty table is refused there (fmi2Error with the reason logged).
 """
@@ -15,7 +16,7 @@ from pythonfmu import DefaultExperiment  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
-from elevator_sway.operation import DEFAULT_MAX_SCORE, SENSORS, safe_landings  # noqa: E402
+from elevator_sway.operation import DEFAULT_PARK_SCORE, SENSORS, safe_landings  # noqa: E402
 from elevator_sway.operation import SwayOperation as OperationComponent  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 
@@ -40,8 +41,9 @@ class SwayOperation(SafeSlave):
         p = Parameters()
         self.declare("T1", "parameter", p.T1, "s", "building period: the resonance map rates the landings for it",
                      0.2, 30.0)
-        self.declare("max_score", "parameter", DEFAULT_MAX_SCORE, "1", "a landing is safe when its rope and car "
-                     "responses are at most this fraction of their hoistway maxima", 0.0, 1.0, lo_open=True)
+        self.declare("max_score", "parameter", DEFAULT_PARK_SCORE, "1", "the car is parked only at landings whose "
+                     "rope and car responses are at most this fraction of their hoistway maxima (default 0.3: a "
+                     "margin of 0.2 below the resonance map's safe limit 0.5)", 0.0, 1.0, lo_open=True)
         self.declare("sensor", "parameter", 1, "1", "1 = roof displacement, 2 = roof acceleration", 1, 2, kind=int)
         self.declare("trip_level", "parameter", 0.1, "1", "trip threshold of the sensor level, > 0 [m for the "
                      "displacement sensor, m/s2 for the acceleration sensor]", 0.0, 100.0, lo_open=True)
@@ -55,6 +57,9 @@ class SwayOperation(SafeSlave):
         self.declare("a_roof", "input", 0.0, "m/s2", "roof acceleration relative to the ground (BuildingSway a_roof)")
         self.declare("l_stop", "input", p.rope_length_at_landing(1), "m", "rope length at which the car will next "
                      "stand still (ElevatorDrive l_stop)")
+        self.declare("l_brake", "input", p.rope_length_at_landing(1), "m", "nearest rope length at which the car "
+                     "can come to rest (ElevatorDrive l_brake): the target is the nearest safe landing at or beyond it "
+                     "in the direction of travel")
         self.declare("command.l", "output", 0.0, "m", "rope length of the landing the car is sent to; 0 = none "
                      "(normal service)")
         self.declare("command.landing", "output", 0.0, "1", "the landing the car is sent to; 0 = none")
@@ -75,7 +80,7 @@ class SwayOperation(SafeSlave):
 
     def advance(self, t: float, h: float):
         v = self.values
-        out = self.component.step(t, h, v["y_roof"], v["a_roof"], v["l_stop"])
+        out = self.component.step(t, h, v["y_roof"], v["a_roof"], v["l_stop"], v["l_brake"])
         return {name: out[name] for name in OUTPUTS}
 
     def preview(self):

@@ -9,7 +9,14 @@ from numpy.testing import assert_array_equal
 
 import elevator_sway as es
 from elevator_sway.fmu.components import DriveComponent
-from elevator_sway.operation import NORMAL, TRIPPED, OperatedDrive, SwayOperation, safe_landings
+from elevator_sway.operation import (
+    DEFAULT_PARK_SCORE,
+    NORMAL,
+    TRIPPED,
+    OperatedDrive,
+    SwayOperation,
+    safe_landings,
+)
 from elevator_sway.parameters import ParameterError
 
 P = es.Parameters()
@@ -91,6 +98,23 @@ def test_an_empty_safe_landing_table_is_refused():
         SwayOperation(P, [0, 10])
 
 
+def test_the_operation_parks_only_with_a_margin_below_the_safe_limit():
+    """The rule of issue 17 part 4: the operation's targets score <= 0.3 (DEFAULT_PARK_SCORE), a margin of 0.2
+    below the map's 0.5; from landing 1 it picks 13 (0.29), not 6 (0.48, the nearest below 0.5)."""
+    from elevator_sway.resonance import safe_parking
+
+    scores = {r["landing"]: r["score"] for r in safe_parking(P)}
+    park = safe_landings(P, max_score=DEFAULT_PARK_SCORE)
+    assert park == sorted(k for k, s in scores.items() if s <= 0.3) == list(range(13, 28))
+    op = SwayOperation(P, park, trip_level=0.1, hold_time=0.0, reset_level=0.05, reset_time=5.0)
+    assert op.target(P.rope_length_at_landing(1)) == 13 and scores[13] <= 0.3 < scores[6] <= 0.5
+    wide = SwayOperation(P, safe_landings(P), trip_level=0.1, hold_time=0.0, reset_level=0.05, reset_time=5.0)
+    assert wide.target(P.rope_length_at_landing(1)) == 6  # the threshold is a parameter (max_score)
+    # in flight (l_brake before l_stop): the nearest ahead of the brake point, not the nearest to the run's end
+    l = P.rope_length_at_landing
+    assert op.target(l(1), l(40)) == 27 and op.target(l(55), l(20)) == 20 and op.target(l(1), l(10)) == 13
+
+
 def test_safe_landings_are_the_calm_ones_of_the_resonance_map():
     from elevator_sway.resonance import safe_parking
 
@@ -100,14 +124,14 @@ def test_safe_landings_are_the_calm_ones_of_the_resonance_map():
 
 
 def test_the_drive_takes_a_command_once_at_rest():
-    """A command during a run waits for its end; before the run it cancels it; the run it starts reaches the
-    target with the seven-stage rules and stops; a withdrawn command leaves the car there."""
+    """A command behind the brake point during a run waits for its end; before the run it cancels it; the run
+    it starts reaches the target with the seven-stage rules and stops; a withdrawn command leaves the car there."""
     l1, l51, l20 = (P.rope_length_at_landing(k) for k in (1, 51, 20))
     d = DriveComponent(l1, 150.0, 36.0, 5.0, 1.0, "up", 5.0)
     t, outs = 0.0, []
     for k in range(9000):
         t = k * H
-        outs.append(d.step(t, H, l20 if k >= 1500 else 0.0))
+        outs.append(d.step(t, H, l20 if k >= 3000 else 0.0))  # (at 30 s landing 20 is behind the brake point)
     ls = np.array([o["l"] for o in outs])
     assert ls[4099] == pytest.approx(l51)            # the run went on to landing 51 (t = 41 s)
     assert len(d.history) == 2 and d.history[1][0] == pytest.approx(41.0)
@@ -123,22 +147,76 @@ def test_the_drive_takes_a_command_once_at_rest():
         d.step(30.0, H, -1.0)
 
 
-def test_operated_quake_experiment_parks_the_car_at_a_safe_landing():
-    """quake-down-5-operated: the operation trips during the run (the car goes on to landing 1), then sends it to
-    landing 6, the safe landing nearest to landing 1; the plain experiment has the same sway and stays at 1."""
+def test_operated_quake_experiment_stops_the_car_in_flight_at_the_nearest_safe_landing_ahead():
+    """quake-down-5-operated: the operation trips during the down run; the car, which cannot reverse, is stopped
+    in flight at the nearest landing ahead of its brake point that scores <= 0.3 (computed here from the
+    resonance map itself), within the run's own limits (v_max, a_max, jerk) and without reversing; the plain
+    experiment has the same sway and runs on to landing 1."""
+    from elevator_sway.resonance import safe_parking
+
     plain = es.experiment("quake-down-5", duration=60.0)
     oper = es.experiment("quake-down-5-operated", duration=60.0)
-    t = np.arange(0, 60.0, 0.5)
+    t = np.arange(0, 60.0, 0.01)
     assert_array_equal(plain.sway.evaluate(t)[0], oper.sway.evaluate(t)[0])
     log = oper.drive.log
     k = int(np.argmax(log[:, 2] > 0))
-    assert 5.0 < oper.drive.t[k] < 41.0 and log[k, 1] == 6
+    t_trip = oper.drive.t[k]
+    assert 5.0 < t_trip < 41.0
+    # the rule, independently: the brake point of the plain run at the trip (the end of its own deceleration,
+    # begun then: the distance it covers from the start of stage 5 to the stop), then the first calm landing
+    run = plain.drive
+    t_dec = run.t_start + run.t_total - (2 * run.times.t_j + run.times.t_a)
+    decel = run.l_end - run.evaluate(t_dec)[0][0]
+    brake = run.evaluate(t_trip - 0.01)[0][0] + decel  # (the operation reads the drive at the step's start)
+    calm = sorted(r["landing"] for r in safe_parking(P) if r["score"] <= 0.3)
+    ahead = [n for n in calm if P.rope_length_at_landing(n) >= brake - 1e-9]  # down: the rope lengthens
+    assert log[k, 1] == max(ahead) == 27
+    l, v, a, j = oper.drive.evaluate(t)
+    assert l[-1] == pytest.approx(P.rope_length_at_landing(27), abs=1e-9) and v[-1] == 0.0
+    stopped = t[np.flatnonzero(v)[-1]]
+    assert stopped < 41.0 - 10.0  # it did not run on to landing 1 (41 s) and come back
+    assert v.min() >= 0.0 and v.max() <= 5.0 + 1e-12  # never reversed, never faster than the run
+    jp = np.abs(plain.drive.evaluate(t)[3]).max()
+    assert np.abs(a).max() <= 1.0 + 1e-12 and np.abs(j).max() <= jp * (1 + 1e-9)
     assert plain.drive.evaluate(59.0)[0][0] == pytest.approx(P.rope_length_at_landing(1))
-    assert oper.drive.evaluate(59.0)[0][0] == pytest.approx(P.rope_length_at_landing(6))
-    # up to the end of the run both drives are the same run
-    tt = np.arange(0, 41.0, 0.25)
-    for a, b in zip(plain.drive.evaluate(tt), oper.drive.evaluate(tt)):
-        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+    # up to the trip both drives are the same run
+    tt = t[t < t_trip]
+    for x, y in zip(plain.drive.evaluate(tt), oper.drive.evaluate(tt)):
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-9)
+
+
+def test_the_drive_replans_in_flight_by_its_cruise():
+    """A command at or beyond l_brake in the direction of travel stops the car there (or runs it on) with the
+    run's own acceleration, deceleration and jerk; l_brake is the stop of a deceleration begun now; a target
+    behind it waits for the end of the run."""
+    l1, l51, l30, l20 = (P.rope_length_at_landing(k) for k in (1, 51, 30, 20))
+    plain = es.Profile(l1, 150.0, 36.0, 5.0, 1.0, "up", 5.0)
+    t_dec = plain.t_start + plain.t_total - (2 * plain.times.t_j + plain.times.t_a)
+    decel = plain.evaluate(t_dec)[0][0] - plain.l_end  # up: the rope shortens by this while it stops
+    d = DriveComponent(l1, 150.0, 36.0, 5.0, 1.0, "up", 5.0)
+    outs = [d.step(k * H, H, l30 if k >= 1200 else 0.0) for k in range(6000)]
+    # at 11.99 s the car cruises: it could stop `decel` beyond where it is
+    assert outs[1198]["l_brake"] == pytest.approx(outs[1198]["l"] - decel, abs=1e-9)
+    assert l30 <= outs[1199]["l_brake"]  # (landing 30 is ahead of it)
+    l, v, a, j = (np.array([o[c] for o in outs]) for c in ("l", "v", "a", "jerk"))
+    assert l[-1] == pytest.approx(l30, abs=1e-9) and v[-1] == 0.0 and len(d.history) == 2
+    assert v.max() <= 0.0 and v.min() >= -5.0 - 1e-12 and np.abs(a).max() <= 1.0 + 1e-12
+    jp = np.abs(plain.evaluate(np.arange(6000) * H)[3]).max()
+    assert np.abs(j).max() <= jp * (1 + 1e-9)
+    assert np.abs(np.diff(l)).max() <= 5.0 * H + 1e-12  # no jump at the re-plan
+    # the cruise shortened by the distance not travelled: the stop comes (150 m - (l1 - l30)) / 5 m/s earlier
+    stop = (np.flatnonzero(v)[-1] + 1) * H
+    assert stop == pytest.approx(41.0 - (150.0 - (l1 - l30)) / 5.0, abs=H)
+    # behind the brake point: the run goes on to landing 51, then to the target
+    d = DriveComponent(l1, 150.0, 36.0, 5.0, 1.0, "up", 5.0)
+    for k in range(9000):
+        out = d.step(k * H, H, l20 if k >= 3000 else 0.0)
+    assert [round(h[0], 6) for h in d.history] == [0.0, 41.0] and out["l"] == pytest.approx(l20, abs=1e-9)
+    # beyond the end of the run: it runs on at its cruise speed and stops there
+    l55 = P.rope_length_at_landing(55)
+    d = DriveComponent(l1, 150.0, 36.0, 5.0, 1.0, "up", 5.0)
+    vs = [d.step(k * H, H, l55 if k >= 1500 else 0.0)["v"] for k in range(6000)]
+    assert d.outputs["l"] == pytest.approx(l55, abs=1e-9) and len(d.history) == 2 and max(vs) <= 0.0
 
 
 def test_quake_settings_are_checked():
@@ -165,7 +243,7 @@ def test_library_and_fmus_identical_for_the_operated_drive(fmu_dir, sensor, trip
     sway = ModalSway.from_parameters(P, rec)
     l1 = P.rope_length_at_landing(1)
     kw = dict(QUAKE_OPERATION, sensor=sensor, trip_level=trip, reset_level=reset)
-    op = SwayOperation(P, safe_landings(P), **kw)
+    op = SwayOperation(P, safe_landings(P, max_score=DEFAULT_PARK_SCORE), **kw)
     lib = OperatedDrive(DriveComponent(l1 - 150.0, 150.0, 36.0, 5.0, 1.0, "down", 5.0), op, sway, T, h)
     assert lib.log[:, 2].max() == 1  # it trips
     with FMUInstance(fmu_dir / "BuildingSway.fmu", "b") as b, FMUInstance(fmu_dir / "ElevatorDrive.fmu", "d") as d, \
@@ -174,14 +252,16 @@ def test_library_and_fmus_identical_for_the_operated_drive(fmu_dir, sensor, trip
         d.initialise(0.0, {"parked": False, "l_start": l1 - 150.0, "direction": -1, "t_start": 5.0})
         o.initialise(0.0, {"sensor": 1 if sensor == "displacement" else 2, "trip_level": trip, "hold_time": 2.0,
                            "reset_level": reset, "reset_time": 30.0})
-        read_b, read_d, read_o = b.reader(("y_roof", "a_roof")), d.reader(("l", "l_stop")), o.reader(("command.l",))
-        set_b, set_d, set_o = b.writer(("ground.a",)), d.writer(("command.l",)), o.writer(("y_roof", "a_roof", "l_stop"))
+        read_b, read_o = b.reader(("y_roof", "a_roof")), o.reader(("command.l",))
+        read_d = d.reader(("l", "l_stop", "l_brake"))
+        set_b, set_d = b.writer(("ground.a",)), d.writer(("command.l",))
+        set_o = o.writer(("y_roof", "a_roof", "l_stop", "l_brake"))
         ls, commands = [read_d()[0]], [read_o()[0]]
         for k in range(int(round(T / h))):
             t = k * h
-            yb, (_, l_stop), (command,) = read_b(), read_d(), read_o()
+            yb, (_, l_stop, l_brake), (command,) = read_b(), read_d(), read_o()
             set_b([rec.a[k]])
-            set_o([yb[0], yb[1], l_stop])
+            set_o([yb[0], yb[1], l_stop, l_brake])
             set_d([command])
             for inst in (b, d, o):
                 inst.do_step(t, h)
@@ -195,7 +275,7 @@ def test_library_and_fmus_identical_for_the_operated_drive(fmu_dir, sensor, trip
 
 def test_ecos_runs_the_four_fmu_ssp_and_the_operation_moves_the_car(built, tmp_path):
     """ElevatorInBuildingOperated.ssp in Ecos (an independent C++ master): the default experiment's sine trips the
-    operation (0.05 m for 2 s), which sends the parked car from landing 1 to landing 6 through the drive."""
+    operation (0.05 m for 2 s), which sends the parked car from landing 1 to landing 13 through the drive."""
     pytest.importorskip("ecospy")
     import zipfile
 
@@ -208,15 +288,15 @@ def test_ecos_runs_the_four_fmu_ssp_and_the_operation_moves_the_car(built, tmp_p
         ssd = z.read("SystemStructure.ssd").decode()
     for a, out, b, inp, _ in OPERATED_CONNECTIONS:
         assert f'startElement="{a}" startConnector="{out}" endElement="{b}" endConnector="{inp}"' in ssd
-    res = run_ecos(ssp, "stationary-bottom-operated", 16.0, 0.01, tmp_path,
+    res = run_ecos(ssp, "stationary-bottom-operated", 22.0, 0.01, tmp_path,
                    columns=[("drive", "l"), ("operation", "command.landing"), ("operation", "tripped"),
                             ("elevator", "drive.l")])
     tripped = res["operation::tripped"] > 0
     assert tripped.any() and 2.0 < res["time"][np.argmax(tripped)] < 4.0
-    assert res["operation::command.landing"][-1] == 6
+    assert res["operation::command.landing"][-1] == 13  # the nearest scoring <= 0.3 (DEFAULT_PARK_SCORE)
     assert res["drive::l"][0] == pytest.approx(P.rope_length_at_landing(1))
-    assert res["drive::l"][-1] == pytest.approx(P.rope_length_at_landing(6), abs=1e-5)
-    assert res["elevator::drive.l"][-1] == pytest.approx(P.rope_length_at_landing(6), abs=1e-5)
+    assert res["drive::l"][-1] == pytest.approx(P.rope_length_at_landing(13), abs=1e-5)
+    assert res["elevator::drive.l"][-1] == pytest.approx(P.rope_length_at_landing(13), abs=1e-5)
 
 
 def test_sweep_cases_over_seeds_and_files_have_clearance_and_trip_measures(tmp_path):

@@ -389,9 +389,9 @@ def _quake(params: Parameters, s: ExperimentSettings, name: str, operated: bool)
                             f"{rec.pga:.3g} m/s2")
     if operated:
         from .fmu.components import DriveComponent
-        from .operation import OperatedDrive, SwayOperation, safe_landings
+        from .operation import DEFAULT_PARK_SCORE, OperatedDrive, SwayOperation, safe_landings
 
-        operation = SwayOperation(params, safe_landings(params), **QUAKE_OPERATION)
+        operation = SwayOperation(params, safe_landings(params, max_score=DEFAULT_PARK_SCORE), **QUAKE_OPERATION)
         component = DriveComponent(drive.l_start, drive.l_total, drive.t_total, drive.v_max, drive.a_max,
                                    drive.direction, drive.t_start)
         scenario.drive = OperatedDrive(component, operation, scenario.sway, scenario.duration, QUAKE_STEP)

@@ -5,9 +5,11 @@ A building sensor watches the roof displacement or acceleration. Its level is th
 peaks; the window defaults to the building's period). The operation
 
 1. **trips** when the level has stayed above ``trip_level`` for ``hold_time``;
-2. then commands the drive to the **nearest safe landing** (among the landings the resonance map rates safe for
-   the building's period, :func:`safe_landings`) to where the car will next be at rest, and holds that command
-   while it waits;
+2. then commands the drive to the **nearest safe landing ahead** (:meth:`SwayOperation.target`; the landings the
+   resonance map rates safe for the building's period, :func:`safe_landings`): a moving car cannot reverse, so
+   the nearest safe landing at or beyond the point where it can come to rest (the drive's ``l_brake``) in its
+   direction of travel, where the drive stops it in flight; with none ahead, or the car at rest, the nearest
+   safe landing to where it will next be at rest (``l_stop``). It holds that command while it waits;
 3. **resets** (normal service resumes, the command is withdrawn) once the level has stayed below
    ``reset_level`` for ``reset_time``.
 
@@ -26,13 +28,18 @@ import numpy as np
 from .parameters import ParameterError, Parameters
 
 __all__ = ["SwayOperation", "safe_landings", "OperatedDrive", "SENSORS", "NORMAL", "TRIPPED",
-           "DEFAULT_MAX_SCORE"]
+           "DEFAULT_MAX_SCORE", "DEFAULT_PARK_SCORE"]
 
 SENSORS = ("displacement", "acceleration")
 NORMAL, TRIPPED = 0, 1
 DEFAULT_MAX_SCORE = 0.5
 """A landing is rated safe when both its rope-midpoint and car-acceleration responses to the building's sway are
 at most this fraction of their largest values along the hoistway (:func:`elevator_sway.resonance.safe_parking`)."""
+DEFAULT_PARK_SCORE = 0.3
+"""The operation parks the car only at landings scoring at most this (``safe_landings(params, T1, max_score=
+DEFAULT_PARK_SCORE)``): a margin of 0.2 below the resonance map's safe limit :data:`DEFAULT_MAX_SCORE`. The score
+is that of a sine at exactly T1; landings near the limit are not safe against a small error in the period or a
+broadband motion (docs/ground-motion.md measures both). For the default building: landings 13 ... 27."""
 
 
 def safe_landings(params: Parameters, T1: float | None = None, max_score: float = DEFAULT_MAX_SCORE) -> list[int]:
@@ -135,6 +142,23 @@ class SwayOperation:
         d = np.abs(self._safe_l - l_stop)
         return self.safe[int(np.flatnonzero(d <= d.min() + 1e-9)[0])]
 
+    def target(self, l_stop: float, l_brake: float | None = None) -> int:
+        """The landing the operation sends the car to, from the drive's ``l_stop`` [m] (where the car will next be
+        at rest) and ``l_brake`` [m] (the nearest rope length at which it can come to rest; None: ``l_stop``).
+
+        If the car can still stop elsewhere than at l_stop (l_brake differs from it), it travels from l_brake
+        towards l_stop: the target is the nearest safe landing at or beyond l_brake in that direction (the drive
+        stops there in flight, or extends its run to it). With none ahead, or l_brake = l_stop (at rest, or
+        already decelerating), the safe landing nearest to l_stop (:meth:`nearest_safe`; the car goes there
+        after it has stopped).
+        """
+        if l_brake is None or abs(l_stop - l_brake) <= 1e-9:
+            return self.nearest_safe(l_stop)
+        ahead = np.sign(l_stop - l_brake) * (self._safe_l - l_brake)  # distance ahead of the brake point
+        if not (ahead >= -1e-9).any():
+            return self.nearest_safe(l_stop)
+        return self.safe[int(np.argmin(np.where(ahead >= -1e-9, ahead, np.inf)))]
+
     @property
     def outputs(self) -> dict[str, float]:
         """command.l [m], command.landing, tripped, sensor.level [m or m/s2], trips at the current time."""
@@ -142,14 +166,16 @@ class SwayOperation:
         return {"command.l": float(l), "command.landing": float(self.landing), "tripped": float(self.mode),
                 "sensor.level": float(self.level), "trips": float(self.trips)}
 
-    def step(self, t: float, h: float, y_roof: float, a_roof: float, l_stop: float) -> dict[str, float]:
+    def step(self, t: float, h: float, y_roof: float, a_roof: float, l_stop: float,
+             l_brake: float | None = None) -> dict[str, float]:
         """Advance from ``t`` to ``t + h`` [s] with the roof displacement ``y_roof`` [m], acceleration ``a_roof``
-        [m/s2] and the drive's next rest position ``l_stop`` [m] given at t (held over the step); returns
-        :attr:`outputs` at t + h."""
+        [m/s2], the drive's next rest position ``l_stop`` [m] and its brake point ``l_brake`` [m] (None:
+        ``l_stop``) given at t (held over the step); returns :attr:`outputs` at t + h."""
         from .fmu.components import check_step
 
         check_step(t, h, self.time)
-        for name, value in (("y_roof", y_roof), ("a_roof", a_roof), ("l_stop", l_stop)):
+        l_brake = l_stop if l_brake is None else l_brake
+        for name, value in (("y_roof", y_roof), ("a_roof", a_roof), ("l_stop", l_stop), ("l_brake", l_brake)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} = {value!r} is not finite")
         signal = abs(y_roof if self.sensor == "displacement" else a_roof)
@@ -162,7 +188,7 @@ class SwayOperation:
             self.t_over = self.t_over + h if self.level > self.trip_level else 0.0
             if self.t_over >= self.hold_time - 1e-12:
                 self.mode, self.t_below, self.trips = TRIPPED, 0.0, self.trips + 1
-                self.landing = self.nearest_safe(l_stop)
+                self.landing = self.target(l_stop, l_brake)
         else:
             self.t_below = self.t_below + h if self.level < self.reset_level else 0.0
             if self.t_below >= self.reset_time - 1e-12:
@@ -187,8 +213,8 @@ class OperatedDrive:
     co-simulation master connects the FMUs (Jacobi: every component takes the others' outputs at the step's
     start): the operation reads the roof motion of ``sway`` (an object with ``evaluate(t)`` and
     ``acceleration(t, left=True)`` such as :class:`elevator_sway.building.ModalSway`; the acceleration at a
-    communication point as the BuildingSway FMU reports it there) and the drive's ``l_stop``; the drive takes the
-    operation's ``command.l``.
+    communication point as the BuildingSway FMU reports it there) and the drive's ``l_stop`` and ``l_brake``; the
+    drive takes the operation's ``command.l``.
 
     ``evaluate(t)`` then gives (l [m], v [m/s], a [m/s2], jerk [m/s3]) at any time, from the runs the drive
     planned; :attr:`log` holds the operation's outputs at every communication point.
@@ -207,8 +233,8 @@ class OperatedDrive:
         log[0] = list(operation.outputs.values())
         for k in range(n):
             command = operation.outputs["command.l"]
-            l_stop = drive.outputs["l_stop"]
-            operation.step(t[k], h, float(y[k]), float(acc[k]), l_stop)
+            l_stop, l_brake = drive.outputs["l_stop"], drive.outputs["l_brake"]
+            operation.step(t[k], h, float(y[k]), float(acc[k]), l_stop, l_brake)
             drive.step(t[k], h, command)
             log[k + 1] = list(operation.outputs.values())
         self.t, self.log = t, log

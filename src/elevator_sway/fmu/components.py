@@ -22,7 +22,7 @@ from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCEL
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
-from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, Profile
+from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, Profile, ProfileError
 from ..slots import indices
 from ..solver import (
     COLUMNS,
@@ -454,8 +454,9 @@ class BuildingComponent:
 
 
 class DriveComponent:
-    """The seven-stage run (MODEL.md §8): outputs l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time, and
-    l_stop [m], the rope length at which the car will next be at rest.
+    """The seven-stage run (MODEL.md §8): outputs l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time,
+    l_stop [m], the rope length at which the car will next be at rest, and l_brake [m], the nearest rope length
+    at which it can come to rest within its limits (:func:`elevator_sway.fmu.kernels.drive_brake_point`).
 
     Parameters as :class:`elevator_sway.profile.Profile` (``direction`` "up" or "down"; the car stands at
     ``l_start`` until ``t_start`` and at the end of the run after it); ``parked``: the car stands at ``l_start``.
@@ -463,9 +464,11 @@ class DriveComponent:
     hoistway when it gets one.
 
     Its input ``command.l`` (:meth:`step`'s ``command``) is a target rope length [m] from the sway-control
-    operation (:class:`elevator_sway.operation.SwayOperation`), 0 for none. The drive acts on a new command at
-    the first step at which the car stands still (a run in progress finishes; a run not yet started is
-    cancelled) with a run of its own (:meth:`plan`); :attr:`history` lists every run it has followed.
+    operation (:class:`elevator_sway.operation.SwayOperation`), 0 for none. The drive acts on a new command
+    (:meth:`plan`): at rest with a run of its own (a run not yet started is cancelled); in flight it re-plans the
+    run to stop there if the target lies at or beyond l_brake in the direction of travel (the run's own
+    acceleration, deceleration and jerk; only its cruise is shortened or lengthened), else it finishes the run
+    and then goes there. :attr:`history` lists every run it has followed.
     """
 
     def __init__(self, l_start: float = 167.4, l_total: float = 150.0, t_total: float = 36.0, v_max: float = 5.0,
@@ -508,16 +511,26 @@ class DriveComponent:
 
     @property
     def outputs(self) -> dict[str, float]:
-        """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] at the current time."""
+        """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] at the current time."""
         return dict(zip(kernels.DRIVE_OUT, self.out.tolist()))
 
     def plan(self, t: float, l_target: float) -> None:
-        """Start, at time ``t`` [s] with the car at rest, the run to the rope length ``l_target`` [m] (> 0): the
-        seven-stage profile with the drive's a_max and the top speed min(v_max, sqrt(a_max d / 1.5)) over the
-        distance d, its jerk stages as long as its constant-acceleration stages (t_j = t_a = v / (2 a_max)), so
-        t_total = d / v + 1.5 v / a_max. A target within 1 mm of the car parks it where it is."""
+        """Act on the command ``l_target`` [m] (> 0) at time ``t`` [s].
+
+        At rest: start the run to it, the seven-stage profile with the drive's a_max and the top speed
+        min(v_max, sqrt(a_max d / 1.5)) over the distance d, its jerk stages as long as its constant-acceleration
+        stages (t_j = t_a = v / (2 a_max)), so t_total = d / v + 1.5 v / a_max. A target within 1 mm of the car
+        parks it where it is.
+
+        In flight (accelerating or cruising, :meth:`replan`): stop at the target instead if it lies at or beyond
+        l_brake in the direction of travel; else defer the command until the car stands still.
+        """
         if not (math.isfinite(l_target) and l_target > 0):
             raise InputError(f"command.l = {l_target!r} m must be a rope length > 0 (or 0: no command)")
+        if not kernels.drive_at_rest(self.table, float(t)):
+            if not self.replan(t, l_target):
+                self.state[kernels.DS_DEFERRED] = l_target
+            return
         l_now = self.out[0]
         d = abs(l_target - l_now)
         if d < 1e-3:
@@ -529,12 +542,43 @@ class DriveComponent:
             self.profile_table[:] = run.table
             self.cfg[kernels.DC_PARKED], self.cfg[kernels.DC_L_PARKED] = 0.0, 0.0
         self.state[kernels.DS_HANDLED] = l_target
+        self.state[kernels.DS_DEFERRED] = 0.0
         self.history.append((float(t), bool(self.cfg[kernels.DC_PARKED]), float(self.cfg[kernels.DC_L_PARKED]),
                              self.profile_table.copy()))
 
+    def replan(self, t: float, l_target: float) -> bool:
+        """Re-plan the run in flight at time ``t`` [s] so that the car comes to rest at ``l_target`` [m]; returns
+        False (and changes nothing) if it cannot.
+
+        It can if the target lies at or beyond the brake point l_brake (:func:`kernels.drive_brake_point`) in the
+        direction of travel: the run then keeps its start, its acceleration (stages 1-3), its cruise speed and
+        its deceleration (stages 5-7, a_max and jerk unchanged); only the cruise (stage 4) is shortened or
+        lengthened by the difference in distance over the cruise speed. Its motion up to t is unchanged.
+        """
+        table = self.profile_table
+        l_start, sign, a_max, t_start, t_total, l_total = (float(x) for x in table[:6])
+        v = float(table[27 + 3])  # the cruise speed (the run's v_max)
+        d = sign * (l_target - l_start)  # the target's distance along the run from its start
+        brake = sign * (float(kernels.drive_brake_point(table, float(t))) - l_start)
+        if t - t_start >= table[6 + 4] or d < brake - 1e-9 or v <= 0.0:
+            return False
+        delta = d - l_total
+        try:
+            run = Profile(l_start, l_total + delta, t_total + delta / v, v, a_max, "up" if sign < 0 else "down",
+                          t_start)
+        except ProfileError:  # (rounding at the edge of the cruise: finish the run instead)
+            return False
+        self.profile_table[:] = run.table
+        self.state[kernels.DS_HANDLED] = l_target
+        self.state[kernels.DS_DEFERRED] = 0.0
+        kernels.drive_outputs(self.table)
+        self.history.append((float(t), False, 0.0, self.profile_table.copy()))
+        return True
+
     def step(self, t: float, h: float, command: float | None = None) -> dict[str, float]:
         """Advance from ``t`` (the current time) to ``t + h`` [s] with the command ``command`` [m] given at t (None:
-        the value in :attr:`inputs`); returns l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] there. Raises
+        the value in :attr:`inputs`); returns l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] there.
+        Raises
         InputError for a step that does not follow on or a command that is not a rope length >= 0."""
         if command is not None:
             self.inputs[kernels.DI_COMMAND] = command

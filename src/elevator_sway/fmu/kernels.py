@@ -125,11 +125,12 @@ DRIVE_CFG = ("parked", "l_parked", "v_max", "a_max")
 """1 while the car stands at l_parked [m] (0: it follows the profile); the top speed [m/s] and acceleration
 [m/s2] of the runs a command starts."""
 DC_PARKED, DC_L_PARKED, DC_V_MAX, DC_A_MAX = range(len(DRIVE_CFG))
-DRIVE_OUT = ("l", "v", "a", "jerk", "l_stop")
-"""l [m], v [m/s], a [m/s2], jerk [m/s3], and l_stop [m], where the car will next be at rest."""
-DRIVE_STATE = ("t", "handled")
-"""Its time [s] and the command it last acted on (a rope length [m]; 0 = none)."""
-DS_T, DS_HANDLED = range(len(DRIVE_STATE))
+DRIVE_OUT = ("l", "v", "a", "jerk", "l_stop", "l_brake")
+"""l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], where the car will next be at rest, and l_brake [m], the
+nearest rope length at which it can come to rest (:func:`drive_brake_point`)."""
+DRIVE_STATE = ("t", "handled", "deferred")
+"""t [s], the command acted on [m], and a command deferred until the car stands still [m] (0: none)."""
+DS_T, DS_HANDLED, DS_DEFERRED = range(len(DRIVE_STATE))
 DRIVE_IN = ("command.l",)
 """The commanded target rope length [m] (the SwayOperation's command.l; 0 = no command)."""
 DI_COMMAND = 0
@@ -437,15 +438,36 @@ def building_step(tab, t, h):
 
 
 @njit(cache=True)
+def drive_brake_point(table, t):
+    """The nearest rope length [m] at which the car of the seven-stage run ``table`` (:func:`profile_at`) can come
+    to rest from time t [s] within its limits: where it stands when at rest; while it accelerates or cruises, the
+    end of its own deceleration (stages 5-7, the run's a_max and jerk) begun at the later of t and the cruise's
+    start; once it decelerates, the end of the run. Moving the stop there or beyond only shortens or lengthens the
+    cruise (:meth:`elevator_sway.fmu.components.DriveComponent.plan`)."""
+    l_start, sign, t_start, t_total, l_total = table[0], table[1], table[3], table[4], table[5]
+    tl = t - t_start
+    if tl <= 0.0:
+        return l_start
+    if tl >= t_total or tl >= table[6 + 4]:
+        return l_start + sign * l_total
+    cruise = max(tl - table[6 + 3], 0.0)  # time into the cruise (stage 4)
+    s = table[20 + 3] + table[27 + 3] * cruise + (l_total - table[20 + 4])
+    return l_start + sign * s
+
+
+@njit(cache=True)
 def drive_outputs(tab):
-    """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] of the drive at its current time into its output entry."""
+    """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] of the drive at its current time into its
+    output entry."""
     cfg, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
     if cfg[DC_PARKED] != 0.0:
         out[0], out[1], out[2], out[3], out[4] = cfg[DC_L_PARKED], 0.0, 0.0, 0.0, cfg[DC_L_PARKED]
+        out[5] = cfg[DC_L_PARKED]
     else:
         table = f64_1d(tab, D_PROFILE)
         out[0], out[1], out[2], out[3] = profile_at(table, state[DS_T])
         out[4] = table[0] + table[1] * table[5]  # l_start + sign l_total: the end of the run
+        out[5] = drive_brake_point(table, state[DS_T])
 
 
 @njit(cache=True)
@@ -462,10 +484,11 @@ def drive_at_rest(tab, t):
 def drive_step(tab, t, h):
     """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] at t + h.
 
-    The command ``command.l`` given at t (a target rope length [m], 0 = none) is acted on once, at the first
-    step at which the car stands still (a run in progress finishes first): then the step returns NEED_SETUP and
-    the Python side plans the run to it (:meth:`~elevator_sway.fmu.components.DriveComponent.plan`). A withdrawn
-    command (0) leaves the car where it is. Returns DONE, NEED_SETUP, or DECLINED for a step that does not follow
+    The command ``command.l`` given at t (a target rope length [m], 0 = none) is acted on once: the step returns
+    NEED_SETUP and the Python side plans (:meth:`~elevator_sway.fmu.components.DriveComponent.plan`): from rest, a
+    run to it; in flight, a new stop there if it lies at or beyond the brake point (l_brake) in the direction of
+    travel, else the command is deferred (``deferred``) until the car stands still. A withdrawn command (0)
+    leaves the car where it is (a run in progress finishes). Returns DONE, NEED_SETUP, or DECLINED for a step that does not follow
     on (``step_ok``) or a command that is not finite or negative."""
     state, inp = f64_1d(tab, D_STATE), f64_1d(tab, D_IN)
     if not step_ok(t, h, state[DS_T]):
@@ -475,8 +498,8 @@ def drive_step(tab, t, h):
         return DECLINED
     if command != state[DS_HANDLED]:
         if command == 0.0:
-            state[DS_HANDLED] = 0.0
-        elif drive_at_rest(tab, t):
+            state[DS_HANDLED], state[DS_DEFERRED] = 0.0, 0.0
+        elif drive_at_rest(tab, t) or command != state[DS_DEFERRED]:
             return NEED_SETUP
     state[DS_T] = t + h
     drive_outputs(tab)

@@ -93,8 +93,8 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, 
 @njit(cache=True)
 def _operated_steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd,
                          co, vrs, counts, base, stride, at_in, at_drive, at_op, at_cmd, k0, n_steps, h):
-    """:func:`_steps_loop` with the fourth FMU, SwayOperation: its inputs (y_roof, a_roof, l_stop) and the drive's
-    command.l are set from the row of t too, and its command.l read into the row of t + h.
+    """:func:`_steps_loop` with the fourth FMU, SwayOperation: its inputs (y_roof, a_roof, l_stop, l_brake) and the
+    drive's command.l are set from the row of t too, and its command.l read into the row of t + h.
 
     Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
     4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
@@ -399,7 +399,7 @@ class Cosimulation:
             self.close()
             raise
         # the inner loop works on rows of [elevator outputs, solver.dt, the sources' outputs = elevator inputs,
-        # and, operated, the operation's inputs (y_roof, a_roof, l_stop) and its command.l]
+        # and, operated, the operation's inputs (y_roof, a_roof, l_stop, l_brake) and its command.l]
         self._vr_out = elevator.value_references(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
         self._vr_in = elevator.value_references(dst)
         self._vr_building = building.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
@@ -408,7 +408,9 @@ class Cosimulation:
         if self.operated:
             vr_arrays += [operation.value_references(tuple(i for _, _, i in op_in)),
                           drive.value_references(("command.l",)), building.value_references(("y_roof", "a_roof")),
-                          drive.value_references(("l_stop",)), operation.value_references(("command.l",))]
+                          drive.value_references(("l_stop", "l_brake")), operation.value_references(("command.l",))]
+            if [i for _, _, i in op_in] != ["y_roof", "a_roof", "l_stop", "l_brake"]:  # (the rows' layout below)
+                raise CosimError(f"SwayOperation's inputs are {[i for _, _, i in op_in]}: the master lays out 4")
         self._vr_arrays = vr_arrays  # (their addresses are in _vrs)
         self._vrs = np.array([a.ctypes.data for a in vr_arrays])
         counts = np.array([len(a) for a in vr_arrays])
@@ -424,7 +426,7 @@ class Cosimulation:
                        self._vrs, counts)
         n_out = len(ELEVATOR_OUTPUTS)
         self._n_out = n_out
-        self._width = n_out + 1 + len(dst) + (4 if self.operated else 0)
+        self._width = n_out + 1 + len(dst) + (5 if self.operated else 0)
         self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
@@ -475,7 +477,7 @@ class Cosimulation:
         if self.operated:
             at_op = at_drive + 8 * len(self._vr_drive)
             done, failed = _operated_steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, at_op,
-                                                at_op + 24, k0, n_steps, h)
+                                                at_op + 32, k0, n_steps, h)
         else:
             done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, k0, n_steps, h)
         self.k = k0 + done

@@ -64,6 +64,7 @@ OPERATED_CONNECTIONS = CONNECTIONS + [
     ("building", "y_roof", "operation", "y_roof", "m"),
     ("building", "a_roof", "operation", "a_roof", "m/s2"),
     ("drive", "l_stop", "operation", "l_stop", "m"),
+    ("drive", "l_brake", "operation", "l_brake", "m"),
     ("operation", "command.l", "drive", "command.l", "m"),
 ]
 OPERATED_EXPERIMENT = {"trip_level": 0.05, "hold_time": 2.0, "reset_level": 0.02, "reset_time": 30.0}
