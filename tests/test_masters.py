@@ -245,3 +245,26 @@ def test_the_four_masters_agree_over_the_whole_experiment(built, tmp_path, name)
         out, _ = master(built, None if name == "stationary-bottom" else name, tmp_path, experiment(name).duration)
         assert out["time"][-1] == pytest.approx(experiment(name).duration)
         assert np.abs(out["rope.y_mid"]).max() == pytest.approx(peak, abs=1e-6), master.__name__
+
+
+def test_every_master_applies_the_ground_file_string_and_refuses_a_missing_record(built, tmp_path):
+    """quake-down-5.ssp with its set's ground.file changed to a file that is not there: Ecos and libcosim apply
+    the ssv:String (the FMU's start value is the shipped ground.csv, which would run) and surface BuildingSway's
+    fmi2Error naming the file."""
+    from elevator_sway.fmu.ecos import EcosError, run_ecos
+    from elevator_sway.fmu.libcosim import LibcosimError, run_libcosim
+
+    src, dst = _ssp(built, "quake-down-5"), tmp_path / "quake-down-5.ssp"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for n in zin.namelist():
+            data = zin.read(n)
+            if n == "ssv/building/quake-down-5.ssv":
+                assert b'<ssv:String value="ground.csv" />' in data
+                data = data.replace(b'value="ground.csv"', b'value="missing.csv"')
+            zout.writestr(n, data)
+    pytest.importorskip("ecospy")
+    with pytest.raises(EcosError, match=r"fmi2Error initialisation: FileNotFoundError: ground.file = 'missing.csv'"):
+        run_ecos(dst, None, 1.0, 0.01, tmp_path)
+    pytest.importorskip("libcosimpy")
+    with pytest.raises(LibcosimError, match=r"ground.file = 'missing.csv': no file"):
+        run_libcosim(dst, None, 1.0, workdir=tmp_path)
