@@ -141,3 +141,23 @@ def test_the_command_line_draws_without_matplotlib_and_full_draws_with_it(tmp_pa
     assert rc == 0, err
     assert sorted(p.name for p in (tmp_path / "none").iterdir()) == ["stationary-bottom.csv"]
     assert out.strip().splitlines()[-1].strip() == f"wrote {tmp_path / 'none' / 'stationary-bottom.csv'}"
+
+
+def test_both_renderers_put_the_same_ticks_on_the_rope_length_axis():
+    """matplotlib's second y axis (the rope length) has at most ``y_bins`` intervals, as the Pillow renderer's:
+    its ticks inside its limits are :func:`quickplot.nice_ticks` of those limits (the whole up-5 run, whose
+    150 m of travel matplotlib's default locator would tick every 25 m)."""
+    whole = es.simulate("up-5", progress=False)
+    spec = figure_spec(whole)
+    fig = es.plot.plot_result(whole, None)
+    try:
+        twin = fig.axes[-1]
+        assert twin.get_ylabel() == spec.twin.ylabel
+        lo, hi = twin.get_ylim()
+        theirs = [v for v in twin.get_yticks() if lo <= v <= hi]
+        np.testing.assert_allclose(theirs, quickplot.nice_ticks(lo, hi, spec.y_bins), atol=1e-9 * (hi - lo))
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+

@@ -144,7 +144,9 @@ def plot_result(result, path: str | os.PathLike | None = None, note: str | None 
         draw(ax, panel)
     axes[-1].set_xlabel(spec.xlabel)
     if spec.twin is not None:
-        draw(axes[0].twinx(), spec.twin)
+        twin = axes[0].twinx()
+        draw(twin, spec.twin)
+        twin.locator_params(axis="y", nbins=spec.y_bins)  # as the Pillow renderer's second axis
     fig.suptitle(spec.title, fontsize=9)
     for ax in axes:
         ax.grid(alpha=0.3)
