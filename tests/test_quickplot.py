@@ -161,3 +161,21 @@ def test_both_renderers_put_the_same_ticks_on_the_rope_length_axis():
 
         plt.close(fig)
 
+
+def test_a_long_title_is_wrapped_inside_the_figure(parked, tmp_path):
+    """The operated quake run's description is about 300 characters: the title is wrapped into lines of at most
+    TITLE_CHARS with every word kept, the panels move down for it, and no title text touches the PNG's edges."""
+    from elevator_sway.plot import TITLE_CHARS
+
+    words = " ".join(["sway-control operation (trip at 0.1 m roof sway for 2 s, safe landings 6-36);"] * 4)
+    spec = figure_spec(parked, note=words)
+    lines = spec.title.split("\n")
+    assert len(lines) >= 4 and all(len(line) <= TITLE_CHARS for line in lines)
+    assert " ".join(lines) == f"{parked.scenario.name} - {parked.scenario.description} {words}"
+    m = margins(spec)
+    assert m["top"] == pytest.approx(0.95 - 0.02 * (len(lines) - 1))
+    img = np.asarray(Image.open(quickplot.write_png(parked, tmp_path / "t.png", note=words)).convert("RGB"))
+    band = img[:round((1 - m["top"]) * 880) - 8]  # above the first panel's top tick label
+    dark = band.sum(axis=-1) < 384
+    assert dark.sum() > 1000, "no title"
+    assert dark[:, :6].sum() == 0 and dark[:, -6:].sum() == 0, "the title is cut at an edge"

@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import os
+import textwrap
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +22,9 @@ FIGSIZE = (9.0, 8.0)
 """Size of the figure [inch]."""
 DPI = 110
 """Resolution of the PNG [pixel per inch]: 990 x 880 pixels."""
+TITLE_CHARS = 125
+"""Title lines longer than this many characters are wrapped: at 9 pt a line of DejaVu Sans averages about 7
+pixels a character, so 125 characters stay inside the 990-pixel figure."""
 
 
 def envelope(t: np.ndarray, y: np.ndarray, bins: int = ENVELOPE_BINS) -> tuple[np.ndarray, np.ndarray]:
@@ -98,15 +102,16 @@ def figure_spec(result, note: str | None = None) -> FigureSpec:
     if np.ptp(result["drive.l"]) > 0:
         twin = Panel("rope length l [m]", [line(result["drive.l"], "#999999", 0.8, ":")], label_color="#808080")
     title = result.scenario.name + (f" - {result.scenario.description}" if result.scenario.description else "")
-    if note:
-        title += f"\n{note}"
-    return FigureSpec(title, panels, twin=twin)
+    lines = textwrap.wrap(title, TITLE_CHARS, break_on_hyphens=False) + (textwrap.wrap(note, TITLE_CHARS) if note
+                                                                          else [])
+    return FigureSpec("\n".join(lines), panels, twin=twin)
 
 
 def margins(spec: FigureSpec) -> dict:
     """Fixed margins of the figure as fractions of its size (left, right, bottom, top, hspace): the three panels
-    and their labels are always the same, so no layout engine is needed."""
-    return dict(left=0.1, right=0.91 if spec.twin else 0.97, bottom=0.07, top=0.93 if "\n" in spec.title else 0.95,
+    and their labels are always the same, so no layout engine is needed; each line of the title after the first
+    lowers the top by 2 % of the height."""
+    return dict(left=0.1, right=0.91 if spec.twin else 0.97, bottom=0.07, top=0.95 - 0.02 * spec.title.count("\n"),
                 hspace=0.08)
 
 
