@@ -3,7 +3,7 @@
 :func:`figure_spec` says what the figure shows (panels, lines, labels, colours); two renderers draw it:
 :func:`plot_result` through matplotlib (a Figure to keep working on, or a PNG) and
 :func:`elevator_sway.quickplot.write_png`, which writes the same panels as a PNG without importing matplotlib
-(the command line's default: it answers in milliseconds instead of half a second).
+(the command line's default: about 0.07 s of CPU instead of 0.5 s, docs/speed.md).
 """
 from __future__ import annotations
 

@@ -4,7 +4,7 @@ Pillow.
 matplotlib's import and drawing cost about half a second of CPU time, more than the warm command line's
 simulation of a two-minute run. This draws the same three panels (axes, ticks, tick labels, grid, axis labels,
 legend, title, the second axis of a moving run) with Pillow's line and text primitives at twice the size and
-halves the image (the average of each 2 x 2 pixels smooths lines and text), in milliseconds. The text uses
+halves the image (the average of each 2 x 2 pixels smooths lines and text), in about 0.07 s of CPU. The text uses
 matplotlib's own DejaVu Sans file when it is there (found without importing matplotlib), else Pillow's default
 font.
 
