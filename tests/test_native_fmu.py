@@ -110,18 +110,18 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
     assert Parameters().rope_length_at_landing(1) in arrays["start.l"].tolist()
 
 
-def _c_host(tmp_path: Path, platform: str = "linux64") -> Path:
-    """tests/native_host.c compiled for ``platform``: a Linux executable, or a Windows one (mingw-w64)."""
+def _c_host(tmp_path: Path, platform: str = "linux64", source: str = "native_host") -> Path:
+    """tests/<source>.c compiled for ``platform``: a Linux executable, or a Windows one (mingw-w64)."""
     from elevator_sway.fmu.native import PLATFORMS
     from elevator_sway.fmu.shim import _fmi_headers
 
     if platform == "linux64":
-        exe, cmd = tmp_path / "native_host", ["gcc", "-ldl"]
+        exe, cmd = tmp_path / source, ["gcc", "-ldl"]
     else:
-        exe, cmd = tmp_path / "native_host.exe", [PLATFORMS["win64"][1], "-D__USE_MINGW_ANSI_STDIO=1",
-                                                  "-static-libgcc", "-lpsapi"]
+        exe, cmd = tmp_path / f"{source}.exe", [PLATFORMS["win64"][1], "-D__USE_MINGW_ANSI_STDIO=1",
+                                                "-static-libgcc", "-lpsapi"]
     subprocess.run([cmd[0], "-O1", "-std=gnu99", "-Wall", "-Werror", f"-I{_fmi_headers()}", "-o", str(exe),
-                    str(ROOT / "tests" / "native_host.c"), *cmd[1:]], check=True)
+                    str(ROOT / "tests" / f"{source}.c"), *cmd[1:]], check=True)
     return exe
 
 
@@ -266,6 +266,64 @@ def test_win64_dlls_under_wine_give_the_linux_numbers(native_dir, tmp_path, wine
     assert np.array_equal(rows_w[:, 0], rows_l[:, 0])
     assert _relative(rows_w[:, 1:], rows_l[:, 1:]) <= 1e-9
     assert np.abs(rows_l[:, 1 + ELEVATOR_OUTPUTS.index("rope.y_mid")]).max() > 0  # the rope swung
+
+
+def _binary_and_uri(native_dir: Path, tmp_path: Path, name: str, platform: str) -> str:
+    """'<binary> <resources URI> <GUID>' of an unpacked native FMU, as a host of ``platform`` names them."""
+    folder = _unpack(native_dir / f"{name}.fmu", tmp_path)
+    guid = _guid(native_dir / f"{name}.fmu")
+    if platform == "linux64":
+        return f"{folder / 'binaries' / 'linux64' / (name + '.so')} {(folder / 'resources').as_uri()} {guid}"
+    dll = _windows_path(folder / "binaries" / "win64" / f"{name}.dll")
+    return f"{dll} file:///{_windows_path(folder / 'resources').replace(chr(92), '/')} {guid}"
+
+
+def _building_host(native_dir: Path, tmp_path: Path, platform: str, wine=None) -> np.ndarray:
+    """tests/native_building_host.c on the native BuildingSway of ``platform``: rows of t, y_roof, v_roof,
+    a_roof."""
+    exe = _c_host(tmp_path, platform, "native_building_host")
+    v = _variables(native_dir / "BuildingSway.fmu")
+    names = ["excitation", "T1", "A_roof", "t_start", "zeta", "participation", "modal_mass", "ground.a", "wind.F",
+             "y_roof", "v_roof", "a_roof"]
+    plan = _binary_and_uri(native_dir, tmp_path, "BuildingSway", platform) + "\n"
+    plan += " ".join(str(v[n]["vr"]) for n in names) + "\n"
+    (tmp_path / "plan.txt").write_text(plan)
+    if platform == "linux64":
+        r = subprocess.run([str(exe), str(tmp_path / "plan.txt")], capture_output=True, text=True, timeout=120,
+                           env={"PATH": os.environ.get("PATH", "/usr/bin:/bin")})
+    else:
+        r = wine([str(exe), _windows_path(tmp_path / "plan.txt")])
+    assert r.returncode == 0, r.stderr
+    return np.array([[float(x) for x in row.split()] for row in r.stdout.splitlines()])
+
+
+def test_win64_modal_building_tuned_mid_run_under_wine(native_dir, fmu_dir, tmp_path, wine):
+    """The modal BuildingSway with its tunable parameters set between communication points and the step halved
+    (tests/native_building_host.c, exact inputs): the Linux C master equals the pythonfmu FMU through fmpy bit
+    for bit, and the win64 DLL under wine64 equals the Linux binary to 1e-9 relative (its exp, expm1, sin, cos
+    are mingw-w64's)."""
+    (tmp_path / "win64").mkdir()
+    (tmp_path / "linux64").mkdir()
+    linux = _building_host(native_dir, tmp_path / "linux64", "linux64")
+    windows = _building_host(native_dir, tmp_path / "win64", "win64", wine)
+    inst = FMUInstance(fmu_dir / "BuildingSway.fmu", "building")
+    try:  # the same run through fmpy on the pythonfmu FMU
+        inst.initialise(0.0, {"excitation": 2, "T1": 3.0, "t_start": 0.25})
+        read = inst.reader(("y_roof", "v_roof", "a_roof"))
+        rows, t = [], 0.0
+        for k in range(3000):
+            h = 0.01 if k < 2000 else 0.005
+            inst.set(_BUILDING_SETS.get(k, {}))
+            inst.set({"ground.a": 1.5 * float((k * 37) % 200 - 100) / 100.0,
+                      "wind.F": 2e5 * float((k * 11) % 90 - 45) / 45.0})
+            inst.do_step(t, h)
+            t += h
+            rows.append(read())
+    finally:
+        inst.free()
+    assert np.array_equal(linux[:, 1:], np.array(rows))
+    assert np.abs(linux[:, 1]).max() > 1e-3  # the roof moved
+    assert _relative(windows, linux) <= 1e-9
 
 
 @pytest.mark.slow

@@ -1,0 +1,97 @@
+/* A plain C master for the native BuildingSway alone (tests/test_native_fmu.py), on Linux and, built with
+ * mingw-w64, under wine64: the modal building (excitation 2) with its tunable parameters set between
+ * communication points, as tests/test_native_fmu.py's _building_steps does, with inputs computed exactly
+ * (integer arithmetic and one division, no libm: the same doubles on every platform).
+ *
+ *   native_building_host PLAN
+ *
+ * PLAN: <binary> <resources folder URI> <GUID>, then the value references of excitation, T1, A_roof, t_start,
+ * zeta, participation, modal_mass, ground.a, wind.F, y_roof, v_roof, a_roof. Prints per step t and the three
+ * outputs with all digits.
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#ifdef _WIN32
+#include <windows.h>
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
+#else
+#include <dlfcn.h>
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
+#endif
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...)
+{
+    (void)env;
+    fprintf(stderr, "[%s %d %s] %s\n", name, (int)status, category, message);
+}
+
+static void *need(void *lib, const char *name)
+{
+    void *f = symbol(lib, name);
+    if (!f) { fprintf(stderr, "missing %s\n", name); exit(3); }
+    return f;
+}
+
+/* the inputs at step k: exact (integers, one division) */
+static double ground_a(long k) { return 1.5 * (double)((k * 37) % 200 - 100) / 100.0; }
+static double wind_f(long k) { return 2e5 * (double)((k * 11) % 90 - 45) / 45.0; }
+
+#define CHECK(x) do { if ((x) > fmi2Warning) { fprintf(stderr, "failed: %s\n", #x); return 5; } } while (0)
+
+int main(int argc, char **argv)
+{
+    if (argc != 2) { fprintf(stderr, "usage: native_building_host PLAN\n"); return 2; }
+    FILE *plan = fopen(argv[1], "r");
+    char lib_path[4096], res[4096], guid[128];
+    unsigned vr[12];
+    if (!plan || fscanf(plan, "%4095s %4095s %127s", lib_path, res, guid) != 3) return 2;
+    for (int i = 0; i < 12; ++i)
+        if (fscanf(plan, "%u", &vr[i]) != 1) return 2;
+    fclose(plan);
+    enum { EXC, T1, A_ROOF, T_START, ZETA, PART, MASS, GA, WIND, Y };
+    void *lib = open_library(lib_path);
+    if (!lib) { fprintf(stderr, "cannot load %s\n", lib_path); return 3; }
+    fmi2InstantiateTYPE *instantiate = need(lib, "fmi2Instantiate");
+    fmi2SetupExperimentTYPE *setup = need(lib, "fmi2SetupExperiment");
+    fmi2EnterInitializationModeTYPE *enter = need(lib, "fmi2EnterInitializationMode");
+    fmi2ExitInitializationModeTYPE *exit_init = need(lib, "fmi2ExitInitializationMode");
+    fmi2SetRealTYPE *set_real = need(lib, "fmi2SetReal");
+    fmi2SetIntegerTYPE *set_integer = need(lib, "fmi2SetInteger");
+    fmi2GetRealTYPE *get_real = need(lib, "fmi2GetReal");
+    fmi2DoStepTYPE *do_step = need(lib, "fmi2DoStep");
+    fmi2FreeInstanceTYPE *free_instance = need(lib, "fmi2FreeInstance");
+    static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = instantiate("building", fmi2CoSimulation, guid, res, &cb, fmi2False, fmi2False);
+    if (!c) { fprintf(stderr, "instantiate failed\n"); return 4; }
+    CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    fmi2Integer modal = 2;
+    double start[2] = {3.0, 0.25};
+    unsigned start_vr[2] = {vr[T1], vr[T_START]};
+    CHECK(set_integer(c, &vr[EXC], 1, &modal));
+    CHECK(set_real(c, start_vr, 2, start));
+    CHECK(enter(c)); CHECK(exit_init(c));
+    /* the sets of _BUILDING_SETS */
+    unsigned s500[2] = {vr[T1], vr[A_ROOF]}, s1200[2] = {vr[T_START], vr[ZETA]}, s1900[3] = {vr[PART], vr[MASS], vr[T1]};
+    double v500[2] = {2.2, 0.3}, v1200[2] = {15.0, 0.1}, v1900[3] = {1.2, 5e6, 5.5}, v2500 = 5.5;
+    double t = 0.0, y[3];
+    for (long k = 0; k < 3000; ++k) {
+        double h = k < 2000 ? 0.01 : 0.005;
+        if (k == 500) CHECK(set_real(c, s500, 2, v500));
+        if (k == 1200) CHECK(set_real(c, s1200, 2, v1200));
+        if (k == 1900) CHECK(set_real(c, s1900, 3, v1900));
+        if (k == 2500) CHECK(set_real(c, &vr[T1], 1, &v2500));
+        double u[2] = {ground_a(k), wind_f(k)};
+        unsigned uvr[2] = {vr[GA], vr[WIND]};
+        CHECK(set_real(c, uvr, 2, u));
+        CHECK(do_step(c, t, h, fmi2True));
+        CHECK(get_real(c, &vr[Y], 3, y));
+        t += h;
+        printf("%.17g %.17g %.17g %.17g\n", t, y[0], y[1], y[2]);
+    }
+    free_instance(c);
+    return 0;
+}
