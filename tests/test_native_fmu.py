@@ -26,6 +26,7 @@ from elevator_sway.fmu.native import (
     ALLOWED_UNDEFINED,
     NATIVE_CPU,
     NATIVE_FMUS,
+    RECORD_FILE_VARIABLES,
     build_native,
     read_resources,
     undefined_symbols,
@@ -88,9 +89,10 @@ def test_native_fmus_validate_with_the_pythonfmu_variables(native_dir, fmu_dir):
         path = native_dir / f"{name}.fmu"
         assert validate_fmu(str(path)) == []
         native, python = _variables(path), _variables(fmu_dir / f"{name}.fmu")
-        # every variable but the Strings (BuildingSway's ground.file: the native wrapper has none, a record comes
-        # through ground.a)
-        python = {k: v for k, v in python.items() if v["type"] != "String"}
+        # every variable but BuildingSway's record file and its qualifiers (the native wrapper has no Strings; a
+        # record comes through ground.a)
+        python = {k: v for k, v in python.items() if k not in RECORD_FILE_VARIABLES}
+        assert all(p["type"] != "String" for p in python.values())
         assert list(native) == list(python)
         for var, p in python.items():
             n = native[var]

@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["NATIVE_CPU", "NATIVE_FMUS", "build_native", "frozen_parameters", "undefined_symbols",
+__all__ = ["NATIVE_CPU", "NATIVE_FMUS", "RECORD_FILE_VARIABLES", "build_native", "frozen_parameters", "undefined_symbols",
            "ALLOWED_UNDEFINED", "read_resources", "RESOURCE_FILE", "MAX_SPAN_CELLS", "PLATFORMS",
            "available_platforms", "dll_imports", "dll_exports", "ALLOWED_WIN64_IMPORTS", "WIN64_TESTED",
            "BUILDING_TUNE"]
@@ -386,12 +386,21 @@ def _slave(name: str, start_values: dict | None = None):
     return getattr(module, name), slave
 
 
+#: The pythonfmu BuildingSway's ground-record file and the three parameters that only qualify it. The C wrapper
+#: has no String variables, so the native BuildingSway has none of the four (a parameter that does nothing would
+#: mislead a host): a record reaches it through its input ``ground.a``. The other variables keep their value
+#: references.
+RECORD_FILE_VARIABLES = ("ground.file", "ground.units", "ground.scale", "ground.baseline")
+
+
 def _variables(name: str, slave, frozen: dict, settable: set, bound: dict) -> list[dict]:
     """The variables of one native FMU in value-reference order: the pythonfmu FMU's names, units, ranges."""
     out = []
     for vname, spec in slave.specs.items():
-        if spec.kind is str:  # the C wrapper has no Strings: the native BuildingSway has no ground.file (a record
-            continue          # comes through its input ground.a)
+        if vname in RECORD_FILE_VARIABLES:
+            continue
+        if spec.kind is str:
+            raise RuntimeError(f"{name}.{vname}: a String variable, and the native wrapper has none")
         vr = slave.value_references[vname]
         kind = {float: "R", int: "I", bool: "B"}[spec.kind]
         start = slave.values[vname]
