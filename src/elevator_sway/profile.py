@@ -29,9 +29,16 @@ TABLE2 = {
 
 
 
-PROFILE_TABLE_SIZE = 6 + 4 * 7
-"""Length of :attr:`Profile.table`: l_start, sign, a_max, t_start, t_total, l_total, then per stage (7 each)
-the start times, durations, and distance and speed at the stage start (magnitudes along the travel)."""
+TABLE_HEAD = ("l_start", "sign", "a_max", "t_start", "t_total", "l_total")
+"""The first entries of :attr:`Profile.table`, in this order (table[0] ... table[5])."""
+TABLE_STAGE_ARRAYS = ("starts", "durations", "s0", "v0")
+"""Then one block of 7 (one entry per stage) each, in this order: the stages' start times [s] into the run,
+their durations [s], and the distance [m] and speed [m/s] at each stage's start (magnitudes along the travel).
+Stage k + 1's entry of a block is at that block's offset + k (k = 0 ... 6)."""
+TABLE_STARTS, TABLE_DURATIONS, TABLE_S0, TABLE_V0 = (len(TABLE_HEAD) + 7 * i for i in range(len(TABLE_STAGE_ARRAYS)))
+"""Offsets in :attr:`Profile.table` of the blocks :data:`TABLE_STAGE_ARRAYS` names."""
+PROFILE_TABLE_SIZE = len(TABLE_HEAD) + 7 * len(TABLE_STAGE_ARRAYS)
+"""Length of :attr:`Profile.table` (:data:`TABLE_HEAD`, then the blocks of :data:`TABLE_STAGE_ARRAYS`)."""
 
 
 @njit(cache=True)
@@ -78,9 +85,10 @@ def profile_at(table, t):
     tl = min(max(t - t_start, 0.0), t_total)
     k = 0
     for i in range(1, 7):
-        if table[6 + i] <= tl:
+        if table[TABLE_STARTS + i] <= tl:
             k = i
-    s, v, a, j = stage_kinematics(k, tl - table[6 + k], table[20 + k], table[27 + k], A, table[13 + k])
+    s, v, a, j = stage_kinematics(k, tl - table[TABLE_STARTS + k], table[TABLE_S0 + k], table[TABLE_V0 + k], A,
+                                  table[TABLE_DURATIONS + k])
     if not t > t_start:
         v, a, j = 0.0, 0.0, 0.0
     return l_start + sign * s, sign * v, sign * a, sign * j
@@ -212,7 +220,8 @@ class Profile:
 
     @property
     def table(self) -> np.ndarray:
-        """The profile as one float64 array for :func:`profile_at` (layout: :data:`PROFILE_TABLE_SIZE`)."""
+        """The profile as one float64 array for :func:`profile_at` (layout: :data:`TABLE_HEAD`, then the blocks
+        of :data:`TABLE_STAGE_ARRAYS` at :data:`TABLE_STARTS` ...; :data:`PROFILE_TABLE_SIZE` long)."""
         head = [self.l_start, self.sign, self.a_max, self.t_start, self.t_total, self.l_total]
         return np.concatenate([head, self._starts, self._durations, self._stage_start[:, 0], self._stage_start[:, 1]])
 

@@ -22,7 +22,7 @@ from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCEL
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
-from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, Profile, ProfileError
+from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, TABLE_STARTS, TABLE_V0, Profile, ProfileError
 from ..slots import indices
 from ..solver import (
     COLUMNS,
@@ -557,10 +557,10 @@ class DriveComponent:
         """
         table = self.profile_table
         l_start, sign, a_max, t_start, t_total, l_total = (float(x) for x in table[:6])
-        v = float(table[27 + 3])  # the cruise speed (the run's v_max)
+        v = float(table[TABLE_V0 + 3])  # the cruise speed (the run's v_max)
         d = sign * (l_target - l_start)  # the target's distance along the run from its start
         brake = sign * (float(kernels.drive_brake_point(table, float(t))) - l_start)
-        if t - t_start >= table[6 + 4] or d < brake - 1e-9 or v <= 0.0:
+        if t - t_start >= table[TABLE_STARTS + 4] or d < brake - 1e-9 or v <= 0.0:
             return False
         delta = d - l_total
         try:

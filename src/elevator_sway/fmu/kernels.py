@@ -21,7 +21,7 @@ from ..building import (
     oscillator_propagator,
 )
 from ..inputs import INPUT_OK, INPUTS, N_INPUTS, input_rule_broken
-from ..profile import A_MAX_LIMIT, profile_at
+from ..profile import A_MAX_LIMIT, TABLE_S0, TABLE_STARTS, TABLE_V0, profile_at
 from ..slots import indices, offsets
 from ..solver import (
     ADAPT_BLOCK,
@@ -448,10 +448,10 @@ def drive_brake_point(table, t):
     tl = t - t_start
     if tl <= 0.0:
         return l_start
-    if tl >= t_total or tl >= table[6 + 4]:
+    if tl >= t_total or tl >= table[TABLE_STARTS + 4]:
         return l_start + sign * l_total
-    cruise = max(tl - table[6 + 3], 0.0)  # time into the cruise (stage 4)
-    s = table[20 + 3] + table[27 + 3] * cruise + (l_total - table[20 + 4])
+    cruise = max(tl - table[TABLE_STARTS + 3], 0.0)  # time into the cruise (stage 4)
+    s = table[TABLE_S0 + 3] + table[TABLE_V0 + 3] * cruise + (l_total - table[TABLE_S0 + 4])
     return l_start + sign * s
 
 
