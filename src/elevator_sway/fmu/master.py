@@ -92,9 +92,11 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, 
 
 @njit(cache=True)
 def _operated_steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd,
-                         co, vrs, counts, base, stride, at_in, at_drive, at_op, at_cmd, k0, n_steps, h):
+                         co, vrs, counts, base, stride, at_in, at_drive, at_op, at_op_drive, at_cmd, k0, n_steps, h):
     """:func:`_steps_loop` with the fourth FMU, SwayOperation: its inputs (y_roof, a_roof, l_stop, l_brake) and the
-    drive's command.l are set from the row of t too, and its command.l read into the row of t + h.
+    drive's command.l are set from the row of t too, and its command.l read into the row of t + h. The operation's
+    inputs are the building's outputs at byte offset ``at_op`` of a row, then the drive's at ``at_op_drive``; its
+    command.l is at ``at_cmd``.
 
     Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
     4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
@@ -120,7 +122,7 @@ def _operated_steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set
         row += stride
         if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
                 or get_d(cd, vrs[3], counts[3], row + at_drive) > 1 or get_b(cb, vrs[6], counts[6], row + at_op) > 1 \
-                or get_d(cd, vrs[7], counts[7], row + at_op + 16) > 1 or get_o(co, vrs[8], counts[8], row + at_cmd) > 1:
+                or get_d(cd, vrs[7], counts[7], row + at_op_drive) > 1 or get_o(co, vrs[8], counts[8], row + at_cmd) > 1:
             return i + 1, 5
     return n_steps, 0
 
@@ -426,7 +428,7 @@ class Cosimulation:
                        self._vrs, counts)
         n_out = len(ELEVATOR_OUTPUTS)
         self._n_out = n_out
-        self._width = n_out + 1 + len(dst) + (5 if self.operated else 0)
+        self._width = n_out + 1 + len(dst) + (int(counts[6:].sum()) if self.operated else 0)
         self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
@@ -474,10 +476,12 @@ class Cosimulation:
         at_in = 8 * (self._n_out + 1)  # elevator inputs = sources' outputs, in the row of t
         at_drive = at_in + 8 * len(self._vr_building)
         k0 = self.k
-        if self.operated:
+        if self.operated:  # (the operation's inputs: the building's outputs, then the drive's; then its command.l)
             at_op = at_drive + 8 * len(self._vr_drive)
+            at_op_drive = at_op + 8 * len(self._vr_arrays[6])
+            at_cmd = at_op_drive + 8 * len(self._vr_arrays[7])
             done, failed = _operated_steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, at_op,
-                                                at_op + 32, k0, n_steps, h)
+                                                at_op_drive, at_cmd, k0, n_steps, h)
         else:
             done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, k0, n_steps, h)
         self.k = k0 + done
@@ -493,7 +497,7 @@ class Cosimulation:
             raise CosimError(f"{inst.name}: {what} at t = {(k0 + done) * h:.6g} s failed: {inst.last_error()}")
         n_out = self._n_out
         self.last = raw[n_steps].copy()
-        self.u = self.last[n_out + 1:n_out + 6].copy()
+        self.u = self.last[n_out + 1:n_out + 1 + len(self._vr_in)].copy()
         if n_steps:
             self.dt_min = min(self.dt_min, float(raw[1:, n_out].min()))
         first = (every - k0 % every) % every or every  # rows at k multiple of every
