@@ -64,12 +64,20 @@ _DO_STEP = types.int32(types.int64, types.float64, types.float64, types.int32)  
 
 
 @njit(cache=True)
-def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, vrs, counts, base, stride, at_in,
-                at_drive, k0, n_steps, h):
+def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd, co, vrs,
+                counts, base, stride, at_in, at_drive, operated, at_op, at_op_drive, at_cmd, k0, n_steps, h):
     """The master's inner loop: ``n_steps`` Jacobi steps on the rows of one block (see Cosimulation.advance).
 
+    Every step sets the elevator's inputs from the row of t, steps BuildingSway, ElevatorDrive and then the
+    elevator from t to t + h, and reads their outputs into the row of t + h. ``operated``: with the fourth FMU,
+    SwayOperation, whose inputs (y_roof, a_roof, l_stop, l_brake) and the drive's command.l are set from the row
+    of t too, which is stepped after the drive, and whose command.l is read into the row of t + h; the
+    operation's inputs are the building's outputs at byte offset ``at_op`` of a row, then the drive's at
+    ``at_op_drive``, its command.l at ``at_cmd``. Without it, set_o, step_o, get_o, set_d, co and those offsets
+    are never used (any values of their types will do).
+
     Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
-    4 elevator doStep, 5 reading the outputs).
+    4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
     """
     no_prior = np.int32(1)  # noSetFMUStatePriorToCurrentPoint
     for i in range(n_steps):
@@ -77,52 +85,26 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, ce, cb, cd, 
         row = base + i * stride
         if set_e(ce, vrs[0], counts[0], row + at_in) > 1:
             return i, 1
+        if operated:
+            if set_o(co, vrs[4], counts[4], row + at_op) > 1:
+                return i, 6
+            if set_d(cd, vrs[5], counts[5], row + at_cmd) > 1:
+                return i, 7
         if step_b(cb, t, h, no_prior) > 1:
             return i, 2
         if step_d(cd, t, h, no_prior) > 1:
             return i, 3
+        if operated and step_o(co, t, h, no_prior) > 1:
+            return i, 8
         if step_e(ce, t, h, no_prior) > 1:
             return i, 4
         row += stride
         if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
                 or get_d(cd, vrs[3], counts[3], row + at_drive) > 1:
             return i + 1, 5
-    return n_steps, 0
-
-
-@njit(cache=True)
-def _operated_steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd,
-                         co, vrs, counts, base, stride, at_in, at_drive, at_op, at_op_drive, at_cmd, k0, n_steps, h):
-    """:func:`_steps_loop` with the fourth FMU, SwayOperation: its inputs (y_roof, a_roof, l_stop, l_brake) and the
-    drive's command.l are set from the row of t too, and its command.l read into the row of t + h. The operation's
-    inputs are the building's outputs at byte offset ``at_op`` of a row, then the drive's at ``at_op_drive``; its
-    command.l is at ``at_cmd``.
-
-    Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
-    4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
-    """
-    no_prior = np.int32(1)
-    for i in range(n_steps):
-        t = (k0 + i) * h
-        row = base + i * stride
-        if set_e(ce, vrs[0], counts[0], row + at_in) > 1:
-            return i, 1
-        if set_o(co, vrs[4], counts[4], row + at_op) > 1:
-            return i, 6
-        if set_d(cd, vrs[5], counts[5], row + at_cmd) > 1:
-            return i, 7
-        if step_b(cb, t, h, no_prior) > 1:
-            return i, 2
-        if step_d(cd, t, h, no_prior) > 1:
-            return i, 3
-        if step_o(co, t, h, no_prior) > 1:
-            return i, 8
-        if step_e(ce, t, h, no_prior) > 1:
-            return i, 4
-        row += stride
-        if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
-                or get_d(cd, vrs[3], counts[3], row + at_drive) > 1 or get_b(cb, vrs[6], counts[6], row + at_op) > 1 \
-                or get_d(cd, vrs[7], counts[7], row + at_op_drive) > 1 or get_o(co, vrs[8], counts[8], row + at_cmd) > 1:
+        if operated and (get_b(cb, vrs[6], counts[6], row + at_op) > 1
+                         or get_d(cd, vrs[7], counts[7], row + at_op_drive) > 1
+                         or get_o(co, vrs[8], counts[8], row + at_cmd) > 1):
             return i + 1, 5
     return n_steps, 0
 
@@ -424,6 +406,9 @@ class Cosimulation:
             calls += [*(operation.address_call(f) for f in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")),
                       drive.address_call("fmi2SetReal")]
             handles.append(operation)
+        else:  # (_steps_loop never calls these without the operation: the elevator's, of the same types)
+            calls += [calls[0], calls[1], calls[2], calls[0]]
+            handles.append(elevator)
         self._calls = (*calls, *(int(ctypes.cast(i.fmu.component, ctypes.c_void_p).value or 0) for i in handles),
                        self._vrs, counts)
         n_out = len(ELEVATOR_OUTPUTS)
@@ -476,14 +461,13 @@ class Cosimulation:
         at_in = 8 * (self._n_out + 1)  # elevator inputs = sources' outputs, in the row of t
         at_drive = at_in + 8 * len(self._vr_building)
         k0 = self.k
+        at_op = at_op_drive = at_cmd = 0
         if self.operated:  # (the operation's inputs: the building's outputs, then the drive's; then its command.l)
             at_op = at_drive + 8 * len(self._vr_drive)
             at_op_drive = at_op + 8 * len(self._vr_arrays[6])
             at_cmd = at_op_drive + 8 * len(self._vr_arrays[7])
-            done, failed = _operated_steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, at_op,
-                                                at_op_drive, at_cmd, k0, n_steps, h)
-        else:
-            done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, k0, n_steps, h)
+        done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, self.operated,
+                                   at_op, at_op_drive, at_cmd, k0, n_steps, h)
         self.k = k0 + done
         if failed:
             self._failed = True  # the FMUs may stand at different times now
