@@ -6,9 +6,10 @@
    :mod:`elevator_sway.fmu.model_description`.
 3. A C shim goes in front of the Linux binary (libpython for C/C++ hosts, fmi2Error on failure):
    :mod:`elevator_sway.fmu.shim`.
-4. The SSPs connect the first three FMUs, one experiment each (:mod:`elevator_sway.fmu.ssp`):
-   ``build/ssp/ElevatorInBuilding.ssp`` is the default experiment, stationary-bottom, and
-   ``build/ssp/<experiment>.ssp`` each named experiment; ``ElevatorInBuildingOperated.ssp`` connects all four.
+4. The SSPs, one experiment each (:mod:`elevator_sway.fmu.ssp`): ``build/ssp/ElevatorInBuilding.ssp`` is the
+   default experiment, stationary-bottom, and ``build/ssp/<experiment>.ssp`` each named experiment, each
+   connecting ElevatorRopeCarRail, BuildingSway and ElevatorDrive; ``ElevatorInBuildingOperated.ssp`` connects
+   all four (SwayOperation too).
 
 Writes ``build/fmu/<Name>.fmu`` and ``build/ssp/*.ssp``; prints what it built.
 

@@ -25,7 +25,7 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "deterministic"))
 
 @pytest.fixture(scope="session")
 def built(tmp_path_factory) -> Path:
-    """Folder with fmu/<Name>.fmu for the three FMUs and ssp/ElevatorInBuilding.ssp, freshly built."""
+    """Folder with fmu/<Name>.fmu for the four FMUs and ssp/ElevatorInBuilding.ssp, freshly built."""
     pytest.importorskip("pythonfmu")
     pytest.importorskip("fmpy")
     out = tmp_path_factory.mktemp("build")
@@ -39,7 +39,7 @@ def built(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def fmu_dir(built) -> Path:
-    """Folder of the three freshly built .fmu files."""
+    """Folder of the four freshly built .fmu files."""
     return built / "fmu"
 
 

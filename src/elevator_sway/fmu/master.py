@@ -5,13 +5,13 @@ preallocated buffers, the log collected, any status above fmi2Warning turned int
 with the FMU's own logged message). :func:`cosimulate` instantiates BuildingSway, ElevatorDrive and
 ElevatorRopeCarRail, sets a named experiment's parameters (:func:`elevator_sway.fmu.ssp.experiment_parameters`),
 initialises the sources first so that the elevator starts where the drive and the building are, then
-steps all three from t to t + h with the elevator's inputs taken from the other two at t (a Jacobi master,
+steps them all from t to t + h with the elevator's inputs taken from the other two at t (a Jacobi master,
 as Ecos is), and records the same columns as ``elevator-sway run``. The quake experiments' BuildingSway reads
 its ground record from a file (``ground.file``), and the operated one adds the fourth FMU, SwayOperation, wired
 as ``ElevatorInBuildingOperated.ssp`` wires it (:data:`elevator_sway.fmu.ssp.OPERATED_CONNECTIONS`).
 
 fmpy loads, instantiates, initialises, saves and frees the FMUs; the stepping itself (set the elevator's
-inputs, three fmi2DoStep, read the outputs, every communication step) runs in a compiled loop
+inputs, three fmi2DoStep (four, operated), read the outputs, every communication step) runs in a compiled loop
 (:func:`_steps_loop`) that calls the same FMI functions of the loaded binaries through their addresses and
 writes straight into one preallocated block of rows, so that the master adds next to nothing per step.
 """
@@ -449,7 +449,8 @@ class Cosimulation:
     def advance(self, n_steps: int, every: int = 1) -> np.ndarray:
         """Take ``n_steps`` communication steps; returns the rows (:data:`COLUMNS`) of every ``every``-th step.
 
-        Each step sets the elevator's inputs to the sources' outputs at t, steps the three FMUs from t to t + h
+        Each step sets the elevator's inputs to the sources' outputs at t (and, operated, SwayOperation's inputs
+        and the drive's command.l), steps the FMUs (three, or four with SwayOperation) from t to t + h
         and reads the outputs at t + h, with the FMI calls made on addresses into one preallocated block.
         """
         if self._failed:
@@ -574,7 +575,7 @@ def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = 
     output_interval : float, optional
         Spacing of the recorded rows [s], a multiple of ``step`` (default: ``step``).
     fmu_dir : path, optional
-        Folder of the three .fmu files (default: ``build/fmu``).
+        Folder of the .fmu files (three, four with SwayOperation; default: ``build/fmu``).
     progress : bool, optional
         Show a progress bar (default: only on a terminal).
     **settings
