@@ -643,16 +643,11 @@ def run_rail(columns: Mapping[str, np.ndarray], values: Mapping[str, float], dt:
             A[np.ix_(dofs, dofs)] += k_e * np.outer(w, w)
             f[dofs] += sgn * (f0 + sgn * k_e * yk) * w
         u0[:, col] = np.linalg.solve(A, f)
-    names = ("UL", "UR", "LL", "LR")
-    out = {f"{q}_{s}": np.zeros(n_out + 1) for q in ("shoe.F", "shoe.J", "plate.J", "plate.gap") for s in names}
     d_start = np.array([w_up[0] @ u0[e_up[0]:e_up[0] + 4, 0] - y_all[0, 0],
                         y_all[0, 0] - w_up[0] @ u0[e_up[0]:e_up[0] + 4, 1],
                         w_low[0] @ u0[e_low[0]:e_low[0] + 4, 0] - y_all[0, 1],
                         y_all[0, 1] - w_low[0] @ u0[e_low[0]:e_low[0] + 4, 1]])
     F_prev = force_law(d_start, values)
-    for k, s_ in enumerate(names):
-        out[f"shoe.F_{s_}"][0] = F_prev[k]
-        out[f"plate.gap_{s_}"][0] = d0 - d_start[k]
     f_unit = np.zeros((n, 2))
     f_unit[rail.bracket_dofs, :] = psi_b[:, None]
     with _single_thread():
@@ -665,9 +660,8 @@ def run_rail(columns: Mapping[str, np.ndarray], values: Mapping[str, float], dt:
         unresolved = _march(np.ascontiguousarray(nm.K_eff_inv), np.ascontiguousarray(C), M.indptr, M.indices,
                             M.data, np.ascontiguousarray(u0), f_unit[:, 0].copy(), Y, e_up, w_up, e_low, w_low,
                             y_all, ydot_all, dt, sub, c_sr, f0, k_e, k_cr, delta0, d0, rec)
-    for k, s_ in enumerate(names):
-        out[f"shoe.F_{s_}"], out[f"shoe.J_{s_}"] = rec[:, k, 0].copy(), rec[:, k, 1].copy()
-        out[f"plate.J_{s_}"], out[f"plate.gap_{s_}"] = rec[:, k, 2].copy(), rec[:, k, 3].copy()
+    out = {f"{q}_{s_}": rec[:, k, i].copy() for i, q in enumerate(("shoe.F", "shoe.J", "plate.J", "plate.gap"))
+           for k, s_ in enumerate(("UL", "UR", "LL", "LR"))}
     out["time"] = t_rec[0] + out_dt * np.arange(n_out + 1)
     out["wall"] = np.array(_time.perf_counter() - start)
     out["dt"] = np.array(dt)
