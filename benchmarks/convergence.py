@@ -34,8 +34,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-REFINEMENTS = ("dt/2", "2N", "2 modes")
-"""The refined runs, each against the run at the defaults."""
+from elevator_sway.validation.findings import REFINEMENTS, refined_parameters
 
 TOLERANCE = {"rope": 0.01, "force": 0.02}
 """Largest relative change [-] under any refinement for a converged measure: rope midpoint, shoe forces."""
@@ -78,21 +77,6 @@ def summary(result) -> dict[str, float]:
     return out
 
 
-def refined_parameters(name: str, refinement: str, base_dt: float, params=None):
-    """The Parameters of a refined run of experiment ``name``: ``params`` (default: the experiment's own numerics)
-    with dt halved from ``base_dt`` [s], N doubled or the rail modes doubled."""
-    import elevator_sway as es
-
-    p = params if params is not None else es.Parameters()
-    if refinement == "dt/2":
-        return p.replace(dt=base_dt / 2)
-    if refinement == "2N":
-        return p.replace(n_rope_segments=2 * p.n_rope_segments)
-    if refinement == "2 modes":
-        return p.replace(n_rail_modes=2 * p.n_rail_modes)
-    raise ValueError(f"refinement = {refinement!r} must be one of {', '.join(REFINEMENTS)}")
-
-
 def study(name: str, params=None, duration: float | None = None, measure=None) -> dict:
     """Run experiment ``name`` at ``params`` (default the defaults) and refined; returns a dict with ``values``
     (measure -> value at the defaults), ``change`` (refinement -> measure -> relative change [-]), ``dt`` [s],
@@ -106,7 +90,7 @@ def study(name: str, params=None, duration: float | None = None, measure=None) -
     ref = measure(base)
     change = {}
     for refinement in REFINEMENTS:
-        p = refined_parameters(name, refinement, base.dt, base.params)
+        p = refined_parameters(refinement, base.dt, base.params)
         new = measure(es.simulate(name, p, duration=duration, progress=False))
         change[refinement] = {k: (new[k] / v - 1.0) if v else float("nan") for k, v in ref.items()}
     return {"name": name, "values": ref, "change": change, "dt": base.dt, "N": base.params.n_rope_segments,
@@ -193,7 +177,7 @@ def explain_down5(cases: dict | None = None) -> list[dict]:
         base = es.simulate("down-5", p, progress=False, **settings)
         runs = {"default": base}
         for refinement in REFINEMENTS:
-            runs[refinement] = es.simulate("down-5", refined_parameters("down-5", refinement, base.dt, p),
+            runs[refinement] = es.simulate("down-5", refined_parameters(refinement, base.dt, p),
                                            progress=False, **settings)
         runs["dt = 0.1 ms"] = es.simulate("down-5", p.replace(dt=1e-4), progress=False, **settings)
         peaks = {k: float(np.abs(r["rope.y_mid"]).max()) for k, r in runs.items()}

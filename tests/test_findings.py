@@ -36,24 +36,14 @@ def table2():
     return {(case, d): es.simulate(f"table2-{case}-{d}") for case in range(1, 11) for d in ("up", "down")}
 
 
-REFINED = ("dt/2", "2N", "2 modes")
-
-
-def _refined_params(result, refinement):
-    """The run's Parameters refined as in benchmarks/convergence.py: dt halved from the smallest automatic step
-    (held for the whole run), twice the rope segments, or twice the rail modes."""
-    p = result.params
-    return {"dt/2": p.replace(dt=result.dt / 2), "2N": p.replace(n_rope_segments=2 * p.n_rope_segments),
-            "2 modes": p.replace(n_rail_modes=2 * p.n_rail_modes)}[refinement]
-
-
 @pytest.fixture(scope="module")
 def refined5(table2):
     """up-5 and down-5 at the defaults and under each refinement: {direction: {label: result}}."""
     out = {}
     for d in ("up", "down"):
         base = table2[(5, d)]
-        out[d] = {"default": base, **{k: es.simulate(f"table2-5-{d}", _refined_params(base, k)) for k in REFINED}}
+        out[d] = {"default": base, **{k: es.simulate(f"table2-5-{d}", findings.refined_parameters(k, base.dt, base.params))
+                                    for k in findings.REFINEMENTS}}
     return out
 
 
@@ -260,8 +250,9 @@ def test_travel_findings_under_refinement(table2):
     from scipy import stats
 
     versions = {"default": {k: r for k, r in table2.items()}}
-    for label in REFINED:
-        versions[label] = {k: es.simulate(f"table2-{k[0]}-{k[1]}", _refined_params(r, label)) for k, r in table2.items()}
+    for label in findings.REFINEMENTS:
+        versions[label] = {k: es.simulate(f"table2-{k[0]}-{k[1]}", findings.refined_parameters(label, r.dt, r.params))
+                           for k, r in table2.items()}
     rho_up, flat, peaks = {}, {}, {}
     for label, runs in versions.items():
         up = np.array([np.abs(runs[(c, "up")]["rope.y_mid"]).max() for c in range(1, 11)])

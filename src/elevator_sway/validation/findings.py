@@ -14,7 +14,8 @@ if TYPE_CHECKING:
     from .external import External
 
 __all__ = ["Finding", "findings", "FINDING_FUNCTIONS", "SEP", "UNEXPECTED", "RESONANCE_FACTOR", "EARLY_LATE_FACTOR",
-           "EARLY_BEFORE", "LATE_AFTER", "STAGE_FACTOR", "early_late", "cruise_spectrum", "SPREAD", "NOT_CONVERGED"]
+           "EARLY_BEFORE", "LATE_AFTER", "STAGE_FACTOR", "early_late", "cruise_spectrum", "SPREAD", "NOT_CONVERGED",
+           "REFINEMENTS", "refined_parameters"]
 
 # The criteria, shared with tests/test_findings.py (the report checks the paper's claims with them; the tests
 # assert or pin what this model does with the same numbers).
@@ -26,6 +27,22 @@ EARLY_BEFORE, LATE_AFTER = 20.0, 60.0
 """[s]: 'early' is before EARLY_BEFORE, 'late' after LATE_AFTER (runs of 120 s)."""
 STAGE_FACTOR = 2.0
 """A contact-force amplitude 'far larger' than another: more than this many times."""
+
+REFINEMENTS = ("dt/2", "2N", "2 modes")
+"""The refined runs of the convergence study (benchmarks/convergence.py), each against the run at the defaults."""
+
+
+def refined_parameters(refinement: str, base_dt: float, params):
+    """The Parameters of a refined run: ``params`` with dt halved from ``base_dt`` [s] (the base run's smallest
+    automatic step, held for the whole run), the rope segments doubled or the rail modes doubled."""
+    if refinement == "dt/2":
+        return params.replace(dt=base_dt / 2)
+    if refinement == "2N":
+        return params.replace(n_rope_segments=2 * params.n_rope_segments)
+    if refinement == "2 modes":
+        return params.replace(n_rail_modes=2 * params.n_rail_modes)
+    raise ValueError(f"refinement = {refinement!r} must be one of {', '.join(REFINEMENTS)}")
+
 
 # How far the travel measures move under dt/2, 2N and 2 modes (benchmarks/convergence.py, docs/convergence.md):
 # the largest relative change measured over the runs a finding uses. tests/test_findings.py asserts the findings
