@@ -22,6 +22,7 @@ communication step, as a master connects the FMUs, and is then a drive like any 
 from __future__ import annotations
 
 import math
+from collections import deque
 
 import numpy as np
 
@@ -133,7 +134,9 @@ class SwayOperation:
         self.t_below = 0.0    # time (tripped) the level has stayed below reset_level [s]
         self.trips = 0
         self.landing = 0
-        self._peaks: list[tuple[float, float]] = []  # (time, |signal|) inside the window
+        # (time, |signal|) inside the window that a later sample does not exceed: decreasing |signal|, so that
+        # the level (the window's peak) is the first (a sliding-window maximum, O(1) per step)
+        self._peaks: deque[tuple[float, float]] = deque()
         self.level = 0.0
 
     def nearest_safe(self, l_stop: float) -> int:
@@ -180,10 +183,10 @@ class SwayOperation:
                 raise ValueError(f"{name} = {value!r} is not finite")
         signal = abs(y_roof if self.sensor == "displacement" else a_roof)
         t_end = t + h
-        self._peaks.append((t, signal))
+        self._push(t, signal)
         while self._peaks and self._peaks[0][0] < t_end - self.window - 1e-9:
-            self._peaks.pop(0)
-        self.level = max(s for _, s in self._peaks) if self._peaks else 0.0
+            self._peaks.popleft()
+        self.level = self._peaks[0][1] if self._peaks else 0.0
         if self.mode == NORMAL:
             self.t_over = self.t_over + h if self.level > self.trip_level else 0.0
             if self.t_over >= self.hold_time - 1e-12:
@@ -196,6 +199,13 @@ class SwayOperation:
         self.time = t_end
         return self.outputs
 
+    def _push(self, t: float, signal: float) -> None:
+        """Add the sample (t [s], |signal|) to the window, dropping the earlier ones it is not below (they can no
+        longer be the window's peak: it expires after them)."""
+        while self._peaks and self._peaks[-1][1] <= signal:
+            self._peaks.pop()
+        self._peaks.append((t, signal))
+
     def get_state(self) -> dict[str, np.ndarray]:
         peaks = np.array(self._peaks, dtype=float).reshape(-1, 2)
         return {"scalars": np.array([self.time, self.mode, self.t_over, self.t_below, self.trips, self.landing,
@@ -205,7 +215,9 @@ class SwayOperation:
         s = np.asarray(state["scalars"], dtype=float)
         self.time, self.t_over, self.t_below, self.level = float(s[0]), float(s[2]), float(s[3]), float(s[6])
         self.mode, self.trips, self.landing = int(s[1]), int(s[4]), int(s[5])
-        self._peaks = [tuple(map(float, row)) for row in np.asarray(state["peaks"], dtype=float).reshape(-1, 2)]
+        self._peaks = deque()
+        for t, signal in np.asarray(state["peaks"], dtype=float).reshape(-1, 2).tolist():
+            self._push(t, signal)
 
 
 class OperatedDrive:
