@@ -274,4 +274,4 @@ def test_travel_findings_under_refinement(table2):
     assert max(_spread([peaks[k][0][c] for k in peaks]) for c in range(10)) < 10 * findings.SPREAD["rope_up"]
     assert max(_spread([peaks[k][1][c] for k in peaks]) for c in range(10)) < 1.5 * findings.SPREAD["rope_down"]
     assert flat["default"] < 1.15 and max(flat.values()) < 1.4, flat  # measured 1.05 / 1.26 / 1.23 / 1.06
-    assert rho_up["default"] < 0.8 and 0.5 < min(rho_up.values()) and max(rho_up.values()) < 0.95, rho_up
+    assert rho_up["default"] < findings.RANK_CORRELATION and 0.5 < min(rho_up.values()) and max(rho_up.values()) < 0.95, rho_up

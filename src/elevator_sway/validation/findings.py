@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 
 __all__ = ["Finding", "findings", "FINDING_FUNCTIONS", "SEP", "UNEXPECTED", "RESONANCE_FACTOR", "EARLY_LATE_FACTOR",
            "EARLY_BEFORE", "LATE_AFTER", "STAGE_FACTOR", "early_late", "cruise_spectrum", "SPREAD", "NOT_CONVERGED",
-           "REFINEMENTS", "refined_parameters"]
+           "REFINEMENTS", "refined_parameters", "RANK_CORRELATION", "GROWTH_FACTOR"]
 
 # The criteria, shared with tests/test_findings.py (the report checks the paper's claims with them; the tests
 # assert or pin what this model does with the same numbers).
@@ -27,6 +27,11 @@ EARLY_BEFORE, LATE_AFTER = 20.0, 60.0
 """[s]: 'early' is before EARLY_BEFORE, 'late' after LATE_AFTER (runs of 120 s)."""
 STAGE_FACTOR = 2.0
 """A contact-force amplitude 'far larger' than another: more than this many times."""
+
+RANK_CORRELATION = 0.8
+"""A measure 'grows with v_max': its Spearman rank correlation with v_max is at least this [-] ..."""
+GROWTH_FACTOR = 1.2
+"""... and its 10 m/s value at least this many times its 1 m/s value (Figures 18, 19)."""
 
 REFINEMENTS = ("dt/2", "2N", "2 modes")
 """The refined runs of the convergence study (benchmarks/convergence.py), each against the run at the defaults."""
@@ -540,10 +545,11 @@ def figs17_19(ctx: _Context) -> list[Finding]:
             per_shoe = np.array([series(key.format(s), d) for s in measures.SHOES])
             vals = per_shoe.max(axis=0) if number == 18 else (p.d0 - per_shoe.min(axis=0))
             rho = float(stats.spearmanr(vmax, vals)[0])
-            ok = rho >= 0.8 and vals[-1] >= 1.2 * vals[0]
+            ok = rho >= RANK_CORRELATION and vals[-1] >= GROWTH_FACTOR * vals[0]
             out.append(Finding(
                 str(number), f"The {label} grows with v_max ({d})",
-                "Spearman rank correlation with v_max >= 0.8 and the 10 m/s value >= 1.2x the 1 m/s value",
+                f"Spearman rank correlation with v_max >= {RANK_CORRELATION:g} and the 10 m/s value >= "
+                f"{GROWTH_FACTOR:g}x the 1 m/s value",
                 f"{scale * vals[0]:.4g} -> {scale * vals[2]:.4g} -> {scale * vals[-1]:.4g} {unit} (1, 3, 10 m/s); "
                 f"rank correlation {rho:.2f}"
                 + (f"; {NOT_CONVERGED['lowpass_moving']}; {NOT_CONVERGED['lowpass_' + d]}" if number == 18 else ""),
