@@ -539,7 +539,8 @@ static fmi2Status model_step(es_instance *c, double t, double h)
     if (r == DONE) { c->time = state[0]; return fmi2OK; }
     if (!isfinite(in[0])) return fail(c, "ground.a = %s is not finite", num(in[0]));
     if (!isfinite(in[1])) return fail(c, "wind.F = %s is not finite", num(in[1]));
-    if (fabs(in[0]) > 100.0) return fail(c, "ground.a = %s m/s2 is outside [-100, 100] m/s2 (10 g)", num(in[0]));
+    if (fabs(in[0]) > ES_MAX_GROUND_ACCELERATION) /* elevator_sway.building.MAX_GROUND_ACCELERATION */
+        return fail(c, "ground.a = %s m/s2 is outside [-%s, %s] m/s2 (10 g)", num(in[0]), num(ES_MAX_GROUND_ACCELERATION), num(ES_MAX_GROUND_ACCELERATION));
     if (r == DIVERGED) return fail(c, "the building model diverged at t = %.6g s", t + h);
     return fail(c, "the building step from t = %s s over h = %s s was refused", num(t), num(h));
 }

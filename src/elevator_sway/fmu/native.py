@@ -666,8 +666,10 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 note = ("Native build (no Python): nothing is frozen; both excitations (the sine, and the "
                         "fundamental mode driven by ground.a and wind.F); the tunable parameters change between "
                         f"communication points as in the pythonfmu FMU; compiled for {cpu}")
+                from ..building import MAX_GROUND_ACCELERATION
                 constants = {"ES_B_CFG": kernels.B_CFG, "ES_B_STATE": kernels.B_STATE, "ES_B_IN": kernels.B_IN,
-                             "ES_B_OUT": kernels.B_OUT}
+                             "ES_B_OUT": kernels.B_OUT,
+                             "ES_MAX_GROUND_ACCELERATION": _c_double(MAX_GROUND_ACCELERATION)}
             else:
                 cls, slave = _slave(name)
                 from . import kernels
