@@ -422,7 +422,7 @@ static fmi2Status input_refused(es_instance *c, int code, const double *u, const
 {
     int rule = code / 16, col = code % 16;
     double *cfg = entry_f64(c, ES_E_CFG); /* kernels.ELEVATOR_CFG */
-    double l_lo = cfg[4], l_hi = cfg[5], g = cfg[6], rho = cfg[7], m_car = cfg[8];
+    double l_lo = cfg[ES_EC_L_LO], l_hi = cfg[ES_EC_L_HI], g = cfg[ES_EC_G], rho = cfg[ES_EC_RHO], m_car = cfg[ES_EC_M_CAR];
     const char *n = INPUT_NAMES[col], *unit = INPUT_UNITS[col];
     double v = u[col];
     switch (rule) {
@@ -529,18 +529,19 @@ static fmi2Status model_retune(es_instance *c)
 static fmi2Status model_step(es_instance *c, double t, double h)
 {
     double *state = entry_f64(c, ES_B_STATE), *in = entry_f64(c, ES_B_IN);
-    if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
+    if (!step_follows(t, h, state[ES_BS_T])) return refuse_step(c, t, h, state[ES_BS_T]);
     if (c->retune_pending && model_retune(c) != fmi2OK) return fmi2Error;
     int r = es_step_BuildingSway(c->table, t, h);
     if (r == NEED_SETUP) { /* the modal oscillator's exact step for a new h (BuildingComponent.step) */
         if (es_setup_BuildingSway(c->table, h, 0.0) != DONE) return fail(c, "the building's propagator for h = %s s failed", num(h));
         r = es_step_BuildingSway(c->table, t, h);
     }
-    if (r == DONE) { c->time = state[0]; return fmi2OK; }
-    if (!isfinite(in[0])) return fail(c, "ground.a = %s is not finite", num(in[0]));
-    if (!isfinite(in[1])) return fail(c, "wind.F = %s is not finite", num(in[1]));
-    if (fabs(in[0]) > ES_MAX_GROUND_ACCELERATION) /* elevator_sway.building.MAX_GROUND_ACCELERATION */
-        return fail(c, "ground.a = %s m/s2 is outside [-%s, %s] m/s2 (10 g)", num(in[0]), num(ES_MAX_GROUND_ACCELERATION), num(ES_MAX_GROUND_ACCELERATION));
+    if (r == DONE) { c->time = state[ES_BS_T]; return fmi2OK; }
+    double ga = in[ES_BI_GROUND_A], wind = in[ES_BI_WIND];
+    if (!isfinite(ga)) return fail(c, "ground.a = %s is not finite", num(ga));
+    if (!isfinite(wind)) return fail(c, "wind.F = %s is not finite", num(wind));
+    if (fabs(ga) > ES_MAX_GROUND_ACCELERATION) /* elevator_sway.building.MAX_GROUND_ACCELERATION */
+        return fail(c, "ground.a = %s m/s2 is outside [-%s, %s] m/s2 (10 g)", num(ga), num(ES_MAX_GROUND_ACCELERATION), num(ES_MAX_GROUND_ACCELERATION));
     if (r == DIVERGED) return fail(c, "the building model diverged at t = %.6g s", t + h);
     return fail(c, "the building step from t = %s s over h = %s s was refused", num(t), num(h));
 }
@@ -554,11 +555,11 @@ static fmi2Status model_start(es_instance *c)
     double *run = extra(c, "run.profile", &n_run, NULL);
     if (!run || n_run != n_table) return fail(c, "the frozen model has no run profile of the table's size");
     int parked = value_of(c, "parked") != 0.0;
-    cfg[0] = parked ? 1.0 : 0.0;
-    cfg[1] = parked ? value_of(c, "l_start") : 0.0;
+    cfg[ES_DC_PARKED] = parked ? 1.0 : 0.0;
+    cfg[ES_DC_L_PARKED] = parked ? value_of(c, "l_start") : 0.0;
     if (parked) memset(profile, 0, (size_t)n_table * 8);
     else memcpy(profile, run, (size_t)n_table * 8);
-    state[0] = c->time;
+    state[ES_DS_T] = c->time;
     XCAT(es_start_, MODEL_IDENTIFIER)(c->table, 0.0, 0.0);
     return fmi2OK;
 }
@@ -566,9 +567,9 @@ static fmi2Status model_start(es_instance *c)
 static fmi2Status model_step(es_instance *c, double t, double h)
 {
     double *state = entry_f64(c, ES_D_STATE);
-    if (!step_follows(t, h, state[0])) return refuse_step(c, t, h, state[0]);
-    if (es_step_ElevatorDrive(c->table, t, h) != DONE) return refuse_step(c, t, h, state[0]);
-    c->time = state[0];
+    if (!step_follows(t, h, state[ES_DS_T])) return refuse_step(c, t, h, state[ES_DS_T]);
+    if (es_step_ElevatorDrive(c->table, t, h) != DONE) return refuse_step(c, t, h, state[ES_DS_T]);
+    c->time = state[ES_DS_T];
     return fmi2OK;
 }
 #endif

@@ -653,7 +653,9 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                              "ES_E_WORK": kernels.E_WORK, "ES_E_DT": kernels.E_DT, "ES_E_X": kernels.E_X,
                              "ES_W_N_DT": kernels.W_N_DT, "ES_W_KEY": kernels.W_KEY, "ES_W_STATUS": kernels.W_STATUS,
                              "ES_W_END": kernels.W_END, "ES_K_DT": K_DT, "ES_K_T": kernels.K_T,
-                             "ES_IN_PROGRESS": _c_double(kernels.IN_PROGRESS)}
+                             "ES_IN_PROGRESS": _c_double(kernels.IN_PROGRESS), "ES_EC_L_LO": kernels.EC_L_LO,
+                             "ES_EC_L_HI": kernels.EC_L_HI, "ES_EC_G": kernels.EC_G, "ES_EC_RHO": kernels.EC_RHO,
+                             "ES_EC_M_CAR": kernels.EC_M_CAR}
             elif name == "BuildingSway":
                 cls, slave = _slave(name)
                 from . import kernels
@@ -668,7 +670,8 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                         f"communication points as in the pythonfmu FMU; compiled for {cpu}")
                 from ..building import MAX_GROUND_ACCELERATION
                 constants = {"ES_B_CFG": kernels.B_CFG, "ES_B_STATE": kernels.B_STATE, "ES_B_IN": kernels.B_IN,
-                             "ES_B_OUT": kernels.B_OUT,
+                             "ES_B_OUT": kernels.B_OUT, "ES_BS_T": kernels.BS_T, "ES_BI_GROUND_A": kernels.BI_GROUND_A,
+                             "ES_BI_WIND": kernels.BI_WIND,
                              "ES_MAX_GROUND_ACCELERATION": _c_double(MAX_GROUND_ACCELERATION)}
             else:
                 cls, slave = _slave(name)
@@ -685,7 +688,8 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                         "sway-control input command.l is not acted on in this build (planning a run needs "
                         f"Python); compiled for {cpu}")
                 constants = {"ES_D_CFG": kernels.D_CFG, "ES_D_PROFILE": kernels.D_PROFILE,
-                             "ES_D_STATE": kernels.D_STATE, "ES_D_OUT": kernels.D_OUT}
+                             "ES_D_STATE": kernels.D_STATE, "ES_D_OUT": kernels.D_OUT, "ES_DS_T": kernels.DS_T,
+                             "ES_DC_PARKED": kernels.DC_PARKED, "ES_DC_L_PARKED": kernels.DC_L_PARKED}
             identity = json.dumps([name, params.as_dict(), cpu], sort_keys=True)
             guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"elevator-sway-native/{identity}"))
             variables = _variables(name, slave, frozen, settable, bound)
