@@ -9,32 +9,7 @@
  * zeta, participation, modal_mass, ground.a, wind.F, y_roof, v_roof, a_roof. Prints per step t and the three
  * outputs with all digits.
  */
-#include <stdio.h>
-#include <stdlib.h>
-#ifdef _WIN32
-#include <windows.h>
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-#else
-#include <dlfcn.h>
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
-#endif
-#include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env;
-    fprintf(stderr, "[%s %d %s] %s\n", name, (int)status, category, message);
-}
-
-static void *need(void *lib, const char *name)
-{
-    void *f = symbol(lib, name);
-    if (!f) { fprintf(stderr, "missing %s\n", name); exit(3); }
-    return f;
-}
+#include "native_host_common.h"
 
 /* the inputs at step k: exact (integers, one division) */
 static double ground_a(long k) { return 1.5 * (double)((k * 37) % 200 - 100) / 100.0; }

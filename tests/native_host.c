@@ -16,21 +16,13 @@
  * The same source builds a Windows master (x86_64-w64-mingw32-gcc, run under wine64 by the tests): the binaries
  * are then .dll paths, loaded with LoadLibrary, and the Python check looks at the process's modules.
  */
-#include <stdio.h>
-#include <stdlib.h>
 #include <string.h>
+#include "native_host_common.h"
 #ifdef _WIN32
-#include <windows.h>
 #include <psapi.h>
-#else
-#include <dlfcn.h>
 #endif
-#include "fmi2Functions.h"
 
 #ifdef _WIN32
-static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
-static void *symbol(void *lib, const char *name) { return (void *)GetProcAddress((HMODULE)lib, name); }
-static const char *load_error(void) { static char b[64]; snprintf(b, sizeof b, "LoadLibrary error %lu", GetLastError()); return b; }
 /* whether a module named python* (python3.dll, python311.dll ...) is loaded into this process */
 static int python_loaded(void)
 {
@@ -46,9 +38,6 @@ static int python_loaded(void)
     return 0;
 }
 #else
-static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
-static void *symbol(void *lib, const char *name) { return dlsym(lib, name); }
-static const char *load_error(void) { return dlerror(); }
 static int python_loaded(void)
 {
     int has_python = 0;
@@ -74,20 +63,6 @@ typedef struct {
     fmi2FreeInstanceTYPE *free_instance;
     fmi2Component c;
 } fmu_t;
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env;
-    fprintf(stderr, "[%s %d %s] %s\n", name, (int)status, category, message);
-}
-
-static void *need(void *lib, const char *name)
-{
-    void *f = symbol(lib, name);
-    if (!f) { fprintf(stderr, "missing %s\n", name); exit(3); }
-    return f;
-}
 
 static void load(fmu_t *f, const char *so, const char *resources, const char *guid, const char *name)
 {
