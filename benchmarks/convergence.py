@@ -22,7 +22,13 @@ rope, 2 % for the forces; the ride measures and the impulse have none and are on
     nice -n 10 python benchmarks/convergence.py --dt-sequence down-5
     nice -n 10 python benchmarks/convergence.py --candidates --jobs 2
 
-Without ``--only``, all 25 named experiments. ``--markdown`` prints the table of docs/convergence.md.
+Without ``--only``, all 25 named experiments. Prints per experiment each measure at the defaults and its change
+[%] under each refinement (``--markdown``: the table of docs/convergence.md), then the wall time and the measures
+that did not converge. ``--explain-down-5`` prints instead, per down-5 variant (plates removed, no rest, lower
+start), the peak rope midpoint under the refinements and at dt = 0.1 ms, the plate impulse by phase and the
+rope's drift from the dt = 0.1 ms run; ``--dt-sequence NAME`` the measures of NAME at fixed steps for 138 and
+276 rail modes; ``--candidates`` per candidate measure in how many experiments it converges (1 %, 2 %), its
+median and largest change and the worst experiments.
 """
 from __future__ import annotations
 
