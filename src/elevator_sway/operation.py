@@ -233,9 +233,6 @@ class OperatedDrive:
     """
 
     def __init__(self, drive, operation: SwayOperation, sway, duration: float, h: float = 0.01) -> None:
-        from .profile import profile_at
-
-        self._profile_at = profile_at
         self.drive, self.operation, self.h = drive, operation, float(h)
         n = int(round(duration / h))
         t = drive.time + h * np.arange(n + 1)
@@ -252,9 +249,9 @@ class OperatedDrive:
         self.t, self.log = t, log
         self.segments = drive.history  # [(t_from, parked, l_parked, profile table)]
         self.l_start = drive.history[0][2] if drive.history[0][1] else float(drive.history[0][3][0])
-        ls = [self.evaluate(t)[0]]
+        ls = self.evaluate(t)[0]
         self._l_range = (float(np.min(ls)), float(np.max(ls)))
-        self.l_end = float(ls[0][-1])
+        self.l_end = float(ls[-1])
 
     @property
     def l_range(self) -> tuple[float, float]:
@@ -263,15 +260,21 @@ class OperatedDrive:
 
     def evaluate(self, t):
         """(l [m], v [m/s], a [m/s2], jerk [m/s3]) at times ``t`` [s]."""
+        from .profile import _evaluate_many
+
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        out = np.zeros((4,) + t.shape)
+        flat_t = np.ascontiguousarray(t.ravel())
+        flat = np.zeros((4, flat_t.size))
         starts = np.array([s[0] for s in self.segments])
-        which = np.clip(np.searchsorted(starts, t.ravel(), side="right") - 1, 0, len(self.segments) - 1)
-        flat = out.reshape(4, -1)
-        for j, (i, tj) in enumerate(zip(which.tolist(), t.ravel().tolist())):
+        which = np.clip(np.searchsorted(starts, flat_t, side="right") - 1, 0, len(self.segments) - 1)
+        for i in np.unique(which).tolist():  # each segment's times at once, in the compiled profile
             _, parked, l_parked, table = self.segments[i]
+            sel = np.flatnonzero(which == i)
             if parked:
-                flat[0, j] = l_parked
+                flat[0, sel] = l_parked
             else:
-                flat[:, j] = self._profile_at(table, tj)
+                part = np.empty((4, sel.size))
+                _evaluate_many(table, flat_t[sel], part)
+                flat[:, sel] = part
+        out = flat.reshape((4,) + t.shape)
         return out[0], out[1], out[2], out[3]
