@@ -208,7 +208,8 @@ def modal_propagate(prop, q, q_dot, f):
 
 @njit(cache=True)
 def modal_acceleration(omega, zeta, q, q_dot, f):
-    """Roof acceleration relative to the ground q'' = f - w^2 q - 2 zeta w q' [m/s2]."""
+    """Roof acceleration relative to the ground q'' = f - w^2 q - 2 zeta w q' [m/s2] (q, q', f: floats, or arrays of
+    one shape, elementwise)."""
     return -omega * omega * q - 2 * zeta * omega * q_dot + f
 
 
@@ -387,8 +388,9 @@ class ModalSway:
             return m[:, 2].reshape(np.shape(t))
         k = np.searchsorted(self.t, np.atleast_1d(np.asarray(t, dtype=float)).ravel(), side="left") - 1
         f = np.where(k >= 0, self.forcing[np.clip(k, 0, None)], 0.0)
-        a = [modal_acceleration(self.omega, self.zeta, q, v, fk) for (q, v), fk in zip(m[:, :2].tolist(), f.tolist())]
-        return np.array(a).reshape(np.shape(t))
+        a = modal_acceleration(self.omega, self.zeta, np.ascontiguousarray(m[:, 0]), np.ascontiguousarray(m[:, 1]),
+                               np.ascontiguousarray(f, dtype=float))  # (elementwise: one compiled call)
+        return a.reshape(np.shape(t))
 
     def __repr__(self) -> str:
         return (f"ModalSway({self.t.size} samples, T1={2 * math.pi / self.omega:g}, zeta={self.zeta}, "
