@@ -409,6 +409,9 @@ def _quake_operated(params: Parameters, s: ExperimentSettings, name: str) -> Sce
     return _quake(params, s, name, True)
 
 
+_QUAKE_BUILDS = (_quake_plain, _quake_operated)
+
+
 @dataclass(frozen=True)
 class _Experiment:
     build: Callable[[Parameters, ExperimentSettings, str], Scenario]
@@ -418,7 +421,7 @@ class _Experiment:
     @property
     def uses(self) -> tuple[str, ...]:
         """Scenario settings this experiment reads."""
-        if self.build in (_quake_plain, _quake_operated):
+        if self.build in _QUAKE_BUILDS:
             return _QUAKE_SETTINGS
         return _PARKED_SETTINGS if self.build is _parked else _RUN_SETTINGS
 
@@ -454,7 +457,7 @@ EXPERIMENTS["quake-down-5-operated"] = _Experiment(
 
 def is_quake(name: str) -> bool:
     """Whether the named experiment is a quake experiment (the modal building under a ground record)."""
-    return name in EXPERIMENTS and EXPERIMENTS[name].build in (_quake_plain, _quake_operated)
+    return name in EXPERIMENTS and EXPERIMENTS[name].build in _QUAKE_BUILDS
 
 
 def is_operated(name: str) -> bool:

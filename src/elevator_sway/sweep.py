@@ -159,13 +159,13 @@ def warm_up() -> None:
 
 def _expected_cost(case: dict) -> float:
     """Simulated seconds of a case (to hand the longest cases out first)."""
-    from .experiments import experiment
+    from .experiments import QUAKE_RECORD, experiment, is_quake
 
     try:
         settings = {k: v for k, v in case.items() if k in ("duration", "t_total", "t_rest", "v_max", "a_max",
                                                             "l_total", "direction", "landing")}
-        if str(case.get("experiment", "")).startswith("quake"):  # (not built here: its operation is slow)
-            return float(settings.get("duration", 180.0))
+        if is_quake(str(case.get("experiment", ""))):  # (not built here: its operation is slow)
+            return float(settings.get("duration", QUAKE_RECORD))
         return float(experiment(case["experiment"], **settings).duration)
     except Exception:  # noqa: BLE001 - a broken case fails later, with its message
         return 0.0
