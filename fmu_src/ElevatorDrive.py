@@ -13,6 +13,7 @@ from pythonfmu import DefaultExperiment  # noqa: E402
 
 from elevator_sway.experiments import ExperimentSettings  # noqa: E402
 from elevator_sway.fmu.components import DriveComponent  # noqa: E402
+from elevator_sway.fmu.kernels import DRIVE_OUT  # noqa: E402
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 from elevator_sway.profile import A_MAX_LIMIT  # noqa: E402
@@ -62,7 +63,7 @@ class ElevatorDrive(SafeSlave):
         self.component = DriveComponent(v["l_start"], v["l_total"], v["t_total"], v["v_max"], v["a_max"],
                                         DIRECTIONS[v["direction"]], v["t_start"], t0=self.time, parked=v["parked"])
         self.component.inputs[0] = v["command.l"]
-        for i, name in enumerate(("l", "v", "a", "jerk", "l_stop", "l_brake")):
+        for i, name in enumerate(DRIVE_OUT):
             self.bind(name, self.component.out, i)
         self.bind("command.l", self.component.inputs, 0)
 
