@@ -87,8 +87,7 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     from ..experiments import QUAKE_OPERATION, is_operated, is_quake
 
     quake = is_quake(name)
-    # (an operated experiment's run, before the operation changes it, is its plain experiment's)
-    sc = experiment(name.removesuffix("-operated") if is_operated(name) else name, params, **settings)
+    sc = _run_experiment(name, params, **settings)
     default = Parameters()
     elevator = {k: v for k, v in params.as_dict().items() if v != getattr(default, k)}
     drive = sc.drive
@@ -117,6 +116,14 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     return values
 
 
+def _run_experiment(name: str, params: Parameters | None, **settings):
+    """The experiment ``name`` as :func:`elevator_sway.experiments.experiment` gives it; an operated one's is its
+    plain experiment's (the run before the operation changes it)."""
+    from ..experiments import is_operated
+
+    return experiment(name.removesuffix("-operated") if is_operated(name) else name, params, **settings)
+
+
 GROUND_RECORD = "ground.csv"
 """The file name of the ground record a quake experiment's BuildingSway copy ships in its resources (its
 ``ground.file``)."""
@@ -127,11 +134,11 @@ def ground_record_csv(name: str, params: Parameters | None = None, **settings) -
     motion, :func:`elevator_sway.experiments.quake_ground_motion`) as CSV bytes, time [s] and acceleration [m/s2]
     with every digit (it reads back bit for bit); None for an experiment without one, or one whose record is the
     user's file (``ground_csv``, which BuildingSway reads itself)."""
-    from ..experiments import is_operated, is_quake
+    from ..experiments import is_quake
 
     if not is_quake(name) or settings.get("ground_csv"):
         return None
-    sway = experiment(name.removesuffix("-operated") if is_operated(name) else name, params, **settings).sway
+    sway = _run_experiment(name, params, **settings).sway
     lines = ["# the ground acceleration record of experiment " + name, "time,acceleration"]
     lines += [f"{t!r},{a!r}" for t, a in zip(sway.t.tolist(), sway.ground_a.tolist())]
     return ("\n".join(lines) + "\n").encode()
