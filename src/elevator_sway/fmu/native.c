@@ -414,8 +414,9 @@ static fmi2Status refuse_step(es_instance *c, double t, double h, double now)
 }
 
 #ifdef MODEL_ELEVATORROPECARRAIL
-static const char *INPUT_NAMES[7] = {"building.y_roof", "building.v_roof", "drive.l", "drive.v", "drive.a", "actuator.F", "actuator.M"};
-static const char *INPUT_UNITS[7] = {"m", "m/s", "m", "m/s", "m/s2", "N", "N.m"};
+/* elevator_sway.inputs.INPUTS and INPUT_UNITS */
+static const char *INPUT_NAMES[ES_N_INPUTS] = ES_INPUT_NAMES;
+static const char *INPUT_UNITS[ES_N_INPUTS] = ES_INPUT_UNITS;
 
 /* The input rule's answer in words (as elevator_sway.inputs.input_error). */
 static fmi2Status input_refused(es_instance *c, int code, const double *u, const char *what)
@@ -430,7 +431,7 @@ static fmi2Status input_refused(es_instance *c, int code, const double *u, const
     case 2: return fail(c, "%s%s = %s %s is outside the hoistway: the rope length must lie in [%g, %g] m (top landing to bottom landing)", what, n, num(v), unit, l_lo, l_hi);
     case 3: return fail(c, "%s%s = %s %s is outside (-g, g) = (-%s, %s) m/s2 (at a >= g the rope goes slack; beyond -g no elevator drive goes)", what, n, num(v), unit, num(g), num(g));
     default: {
-        double v_crit = sqrt((m_car + rho * u[2]) * (g - u[4]) / rho);
+        double v_crit = sqrt((m_car + rho * u[ES_U_L]) * (g - u[ES_U_A]) / rho);
         return fail(c, "%s%s = %s %s reaches the rope's critical speed %.4g m/s (MODEL.md 3 needs T - rho v^2 > 0)", what, n, num(v), unit, v_crit);
     }
     }

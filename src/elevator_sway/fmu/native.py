@@ -634,7 +634,7 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 for k, v in frozen.items():
                     slave.values[k] = type(slave.values[k])(v)
                 slave.values["drive.l"] = params.rope_length_at_landing(1)
-                from ..inputs import INPUTS
+                from ..inputs import INPUT_UNITS, INPUTS
                 from ..solver import COLUMNS, K_DT
                 from . import kernels
                 bound = {n: (kernels.E_U, j) for j, n in enumerate(INPUTS)}
@@ -655,7 +655,10 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                              "ES_W_END": kernels.W_END, "ES_K_DT": K_DT, "ES_K_T": kernels.K_T,
                              "ES_IN_PROGRESS": _c_double(kernels.IN_PROGRESS), "ES_EC_L_LO": kernels.EC_L_LO,
                              "ES_EC_L_HI": kernels.EC_L_HI, "ES_EC_G": kernels.EC_G, "ES_EC_RHO": kernels.EC_RHO,
-                             "ES_EC_M_CAR": kernels.EC_M_CAR}
+                             "ES_EC_M_CAR": kernels.EC_M_CAR, "ES_N_INPUTS": len(INPUTS),
+                             "ES_INPUT_NAMES": "{" + ", ".join(_c_string(n) for n in INPUTS) + "}",
+                             "ES_INPUT_UNITS": "{" + ", ".join(_c_string(u) for u in INPUT_UNITS) + "}",
+                             "ES_U_L": INPUTS.index("drive.l"), "ES_U_A": INPUTS.index("drive.a")}
             elif name == "BuildingSway":
                 cls, slave = _slave(name)
                 from . import kernels
