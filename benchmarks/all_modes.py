@@ -99,21 +99,29 @@ def truncation_table(case: str = "up-5", window: tuple[float, float] = (20.0, 30
               f"{time.perf_counter() - start:9.1f}")
 
 
+HALF_STEP = {"dt/2": "defaults", "all, dt/2": "all"}
+"""variant -> the run whose smallest step [s] (the library's automatic choice) it halves, as a fixed dt."""
+
+
 def variants_table(case: str) -> None:
     """Mean over the four shoes of each window measure, for the defaults and for one change at a time, the
-    all-modes reference and its own refinements: what converges and what only spreads."""
+    all-modes reference and its own refinements: what converges and what only spreads. The dt/2 variants
+    run at half the smallest step the library chose for the run they refine."""
     defaults = es.Parameters()
     fine = es.Parameters(rail_elements_per_span=8)
-    runs = {"defaults": defaults, "dt/2": es.Parameters(dt=defaults.output_interval / 26),
+    runs = {"defaults": defaults, "dt/2": None,
             "2N": es.Parameters(n_rope_segments=2 * defaults.n_rope_segments),
             "2 modes": es.Parameters(n_rail_modes=2 * defaults.n_rail_modes),
             "all": es.Parameters(n_rail_modes=all_modes(defaults)),
-            "all, dt/2": es.Parameters(n_rail_modes=all_modes(defaults), dt=defaults.output_interval / 334),
+            "all, dt/2": None,
             "all, 8/span": es.Parameters(n_rail_modes=all_modes(fine), rail_elements_per_span=8)}
-    out, walls = {}, {}
+    out, walls, steps = {}, {}, {}
     for name, params in runs.items():
+        if name in HALF_STEP:
+            refined = HALF_STEP[name]
+            params = runs[name] = runs[refined].replace(dt=steps[refined] / 2)
         cols = run(case, params)
-        out[name], walls[name] = measures(cols), float(cols["wall"])
+        out[name], walls[name], steps[name] = measures(cols), float(cols["wall"]), float(cols["dt"])
     print(f"\n{case}: mean of the four shoes per window (rope: peak) under one change at a time")
     print(f"  {'window':13s} {'measure':14s}" + "".join(f"{n:>12s}" for n in runs))
     for w in fe_moving.WINDOWS:
@@ -122,6 +130,7 @@ def variants_table(case: str) -> None:
                       for n in runs]
             cells = "".join(f"{v:12.4g}" for v in values)
             print(f"  {w if key == 'amplitude' else '':13s} {key:14s}{cells}")
+    print("  smallest dt [us]" + " " * 12 + "".join(f"{steps[n] * 1e6:12.4g}" for n in runs))
     print("  wall [s]" + " " * 20 + "".join(f"{walls[n]:12.1f}" for n in runs))
 
 
