@@ -65,16 +65,16 @@ _DO_STEP = types.int32(types.int64, types.float64, types.float64, types.int32)  
 
 @njit(cache=True)
 def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_o, get_o, set_d, ce, cb, cd, co, vrs,
-                counts, base, stride, at_in, at_drive, operated, at_op, at_op_drive, at_cmd, k0, n_steps, h):
+                counts, base, stride, at_building, at_in, at_drive, operated, at_op_drive, at_cmd, k0, n_steps, h):
     """The master's inner loop: ``n_steps`` Jacobi steps on the rows of one block (see Cosimulation.advance).
 
-    Every step sets the elevator's inputs from the row of t, steps BuildingSway, ElevatorDrive and then the
-    elevator from t to t + h, and reads their outputs into the row of t + h. ``operated``: with the fourth FMU,
-    SwayOperation, whose inputs (y_roof, a_roof, l_stop, l_brake) and the drive's command.l are set from the row
-    of t too, which is stepped after the drive, and whose command.l is read into the row of t + h; the
-    operation's inputs are the building's outputs at byte offset ``at_op`` of a row, then the drive's at
-    ``at_op_drive``, its command.l at ``at_cmd``. Without it, set_o, step_o, get_o, set_d, co and those offsets
-    are never used (any values of their types will do).
+    Every step sets the elevator's inputs (at byte offset ``at_in`` of a row) from the row of t, steps
+    BuildingSway, ElevatorDrive and then the elevator from t to t + h, and reads their outputs (the building's
+    at ``at_building``, the drive's at ``at_drive``: one fmi2GetReal each) into the row of t + h.
+    ``operated``: with the fourth FMU, SwayOperation, stepped after the drive, whose inputs from the building
+    (at ``at_building``) and from the drive (at ``at_op_drive``) and the drive's command.l (at ``at_cmd``) are
+    set from the row of t too, and whose command.l is read into the row of t + h. Without it, set_o, step_o,
+    get_o, set_d, co and those offsets are never used (any values of their types will do).
 
     Returns (steps completed, failing call: 0 none, 1 elevator inputs, 2 building doStep, 3 drive doStep,
     4 elevator doStep, 5 reading the outputs, 6 operation inputs, 7 drive input, 8 operation doStep).
@@ -86,9 +86,9 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_
         if set_e(ce, vrs[0], counts[0], row + at_in) > 1:
             return i, 1
         if operated:
-            if set_o(co, vrs[4], counts[4], row + at_op) > 1:
+            if set_o(co, vrs[4], counts[4], row + at_building) > 1 or set_o(co, vrs[5], counts[5], row + at_op_drive) > 1:
                 return i, 6
-            if set_d(cd, vrs[5], counts[5], row + at_cmd) > 1:
+            if set_d(cd, vrs[6], counts[6], row + at_cmd) > 1:
                 return i, 7
         if step_b(cb, t, h, no_prior) > 1:
             return i, 2
@@ -99,12 +99,10 @@ def _steps_loop(set_e, step_e, get_e, step_b, get_b, step_d, get_d, set_o, step_
         if step_e(ce, t, h, no_prior) > 1:
             return i, 4
         row += stride
-        if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_in) > 1 \
+        if get_e(ce, vrs[1], counts[1], row) > 1 or get_b(cb, vrs[2], counts[2], row + at_building) > 1 \
                 or get_d(cd, vrs[3], counts[3], row + at_drive) > 1:
             return i + 1, 5
-        if operated and (get_b(cb, vrs[6], counts[6], row + at_op) > 1
-                         or get_d(cd, vrs[7], counts[7], row + at_op_drive) > 1
-                         or get_o(co, vrs[8], counts[8], row + at_cmd) > 1):
+        if operated and get_o(co, vrs[7], counts[7], row + at_cmd) > 1:
             return i + 1, 5
     return n_steps, 0
 
@@ -363,10 +361,25 @@ class Cosimulation:
             building, drive, elevator = (self.instances[c] for c in ("building", "drive", "elevator"))
             building.initialise(0.0, values["building"])
             drive.initialise(0.0, values["drive"])
-            self._read_building = building.reader(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
-            self._read_drive = drive.reader(tuple(o for a, o, *_ in CONNECTIONS if a == "drive"))
+            # the row layout: [elevator outputs, solver.dt, the building's outputs, the drive's, and, operated, the
+            # operation's command.l]. Each source is read once per step: the building's outputs that only the
+            # operation reads go before those the elevator reads and the drive's after, so that the elevator's
+            # inputs, and the operation's inputs from each source, lie contiguous in a row.
+            conn_b = tuple(o for a, o, *_ in CONNECTIONS if a == "building")
+            conn_d = tuple(o for a, o, *_ in CONNECTIONS if a == "drive")
+            op_in = {(a, o): i for a, o, b, i, _ in OPERATED_CONNECTIONS if b == "operation"} if self.operated else {}
+            op_b = tuple(o for a, o in op_in if a == "building")
+            op_d = tuple(o for a, o in op_in if a == "drive")
+            read_b = tuple(o for o in op_b if o not in conn_b) + conn_b
+            read_d = conn_d + tuple(o for o in op_d if o not in conn_d)
+            op_runs = (read_b[:len(op_b)], read_d[len(read_d) - len(op_d):])
+            if set(op_runs[0]) != set(op_b) or set(op_runs[1]) != set(op_d) or len(op_b) + len(op_d) != len(op_in):
+                raise CosimError(f"SwayOperation's inputs {sorted(op_in)} do not lie contiguous in the master's rows")
+            self._lead = len(read_b) - len(conn_b)  # the building's outputs before the elevator's inputs
+            self._read_building = building.reader(read_b)
+            self._read_drive = drive.reader(read_d)
             dst = tuple(i for *_, i, _u in CONNECTIONS)
-            self.u = self._sources()  # the elevator starts where the sources are
+            self.u = self._sources()[self._lead:self._lead + len(dst)]  # the elevator starts where the sources are
             start_inputs = dict(values["elevator"])
             start_inputs.update(zip(dst, self.u.tolist()))
             elevator.initialise(0.0, start_inputs)
@@ -374,27 +387,20 @@ class Cosimulation:
             self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
             if self.operated:  # its inputs from the sources' outputs at the start
                 operation = self.instances["operation"]
-                op_in = [(a, o, i) for a, o, b, i, _ in OPERATED_CONNECTIONS if b == "operation"]
-                starts = {i: self.instances[a].reader((o,))()[0] for a, o, i in op_in}
-                operation.initialise(0.0, {**values["operation"], **starts})
-                self._op_sources = [(self.instances[a].reader((o,))) for a, o, _ in op_in]
+                sources = dict(zip([("building", o) for o in read_b] + [("drive", o) for o in read_d],
+                                   self._sources()))
+                operation.initialise(0.0, {**values["operation"], **{i: sources[s] for s, i in op_in.items()}})
                 self._read_command = operation.reader(("command.l",))
         except BaseException:
             self.close()
             raise
-        # the inner loop works on rows of [elevator outputs, solver.dt, the sources' outputs = elevator inputs,
-        # and, operated, the operation's inputs (y_roof, a_roof, l_stop, l_brake) and its command.l]
         self._vr_out = elevator.value_references(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
         self._vr_in = elevator.value_references(dst)
-        self._vr_building = building.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "building"))
-        self._vr_drive = drive.value_references(tuple(o for a, o, *_ in CONNECTIONS if a == "drive"))
-        vr_arrays = [self._vr_in, self._vr_out, self._vr_building, self._vr_drive]
-        if self.operated:
-            vr_arrays += [operation.value_references(tuple(i for _, _, i in op_in)),
-                          drive.value_references(("command.l",)), building.value_references(("y_roof", "a_roof")),
-                          drive.value_references(("l_stop", "l_brake")), operation.value_references(("command.l",))]
-            if [i for _, _, i in op_in] != ["y_roof", "a_roof", "l_stop", "l_brake"]:  # (the rows' layout below)
-                raise CosimError(f"SwayOperation's inputs are {[i for _, _, i in op_in]}: the master lays out 4")
+        vr_arrays = [self._vr_in, self._vr_out, building.value_references(read_b), drive.value_references(read_d)]
+        if self.operated:  # its inputs from the building, from the drive; the drive's command.l; its command.l
+            vr_arrays += [operation.value_references(tuple(op_in[("building", o)] for o in op_runs[0])),
+                          operation.value_references(tuple(op_in[("drive", o)] for o in op_runs[1])),
+                          drive.value_references(("command.l",)), operation.value_references(("command.l",))]
         self._vr_arrays = vr_arrays  # (their addresses are in _vrs)
         self._vrs = np.array([a.ctypes.data for a in vr_arrays])
         counts = np.array([len(a) for a in vr_arrays])
@@ -413,22 +419,27 @@ class Cosimulation:
                        self._vrs, counts)
         n_out = len(ELEVATOR_OUTPUTS)
         self._n_out = n_out
-        self._width = n_out + 1 + len(dst) + (int(counts[6:].sum()) if self.operated else 0)
-        self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])  # the row at the current time
+        at_building = 8 * (n_out + 1)  # byte offsets in a row (see _steps_loop)
+        at_drive = at_building + 8 * len(read_b)
+        self._at = (at_building, at_building + 8 * self._lead, at_drive, at_drive + 8 * (len(read_d) - len(op_d)),
+                    at_drive + 8 * len(read_d))  # building, elevator inputs, drive, operation's from the drive, command
+        self._width = n_out + 1 + len(read_b) + len(read_d) + int(self.operated)
+        self.last = self._row_now()  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
+        recorded = [("building", "y_roof"), ("drive", "l"), ("drive", "v"), ("drive", "a")]  # the sources' columns
+        in_row = [("building", o) for o in read_b] + [("drive", o) for o in read_d]
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
-        self._in_idx = np.array([col["building.y_roof"], col["drive.l"], col["drive.v"], col["drive.a"]])
-        self._src_idx = n_out + 1 + np.array([0, 2, 3, 4])
+        self._in_idx = np.array([col[f"{a}.{o}"] for a, o in recorded])
+        self._src_idx = n_out + 1 + np.array([in_row.index(s) for s in recorded])
         self.k = 0  # communication steps taken
         self._failed = False
         self.dt_min = math.inf
         self.initial_row = self._rows(self.last[None, :], np.array([0.0]))[0]
 
-    def _operation_row(self) -> np.ndarray:
-        """The operated row's tail at the current time: the operation's inputs and its command.l (empty if none)."""
-        if not self.operated:
-            return np.zeros(0)
-        return np.array([r()[0] for r in self._op_sources] + [self._read_command()[0]])
+    def _row_now(self) -> np.ndarray:
+        """The inner loop's row at the current time, read from the FMUs."""
+        command = self._read_command() if self.operated else np.zeros(0)
+        return np.concatenate([self._read_elevator(), self._sources(), command])
 
     @property
     def time(self) -> float:
@@ -436,6 +447,7 @@ class Cosimulation:
         return self.k * self.step
 
     def _sources(self) -> np.ndarray:
+        """The building's and the drive's outputs as a row lays them out."""
         return np.concatenate([self._read_building(), self._read_drive()])
 
     def _rows(self, raw: np.ndarray, times: np.ndarray) -> np.ndarray:
@@ -459,16 +471,10 @@ class Cosimulation:
         h = self.step
         raw = np.empty((n_steps + 1, self._width))
         raw[0] = self.last
-        at_in = 8 * (self._n_out + 1)  # elevator inputs = sources' outputs, in the row of t
-        at_drive = at_in + 8 * len(self._vr_building)
+        at_building, at_in, at_drive, at_op_drive, at_cmd = self._at
         k0 = self.k
-        at_op = at_op_drive = at_cmd = 0
-        if self.operated:  # (the operation's inputs: the building's outputs, then the drive's; then its command.l)
-            at_op = at_drive + 8 * len(self._vr_drive)
-            at_op_drive = at_op + 8 * len(self._vr_arrays[6])
-            at_cmd = at_op_drive + 8 * len(self._vr_arrays[7])
-        done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_in, at_drive, self.operated,
-                                   at_op, at_op_drive, at_cmd, k0, n_steps, h)
+        done, failed = _steps_loop(*self._calls, raw.ctypes.data, raw.strides[0], at_building, at_in, at_drive,
+                                   self.operated, at_op_drive, at_cmd, k0, n_steps, h)
         self.k = k0 + done
         if failed:
             self._failed = True  # the FMUs may stand at different times now
@@ -482,7 +488,7 @@ class Cosimulation:
             raise CosimError(f"{inst.name}: {what} at t = {(k0 + done) * h:.6g} s failed: {inst.last_error()}")
         n_out = self._n_out
         self.last = raw[n_steps].copy()
-        self.u = self.last[n_out + 1:n_out + 1 + len(self._vr_in)].copy()
+        self.u = self.last[n_out + 1 + self._lead:n_out + 1 + self._lead + len(self._vr_in)].copy()
         if n_steps:
             self.dt_min = min(self.dt_min, float(raw[1:, n_out].min()))
         first = (every - k0 % every) % every or every  # rows at k multiple of every
@@ -519,7 +525,7 @@ class Cosimulation:
                     inst.fmu.freeFMUstate(state)
             self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
             self._failed = False
-            self.last = np.concatenate([self._read_elevator(), self.u, self._operation_row()])
+            self.last = self._row_now()
 
     def close(self) -> None:
         """Free the FMU instances and remove a temporary ground record (safe to call twice)."""
