@@ -16,11 +16,11 @@ from pythonfmu import DefaultExperiment  # noqa: E402
 from pythonfmu.enums import Fmi2Status  # noqa: E402
 
 from elevator_sway.fmu.slave import SafeSlave  # noqa: E402
-from elevator_sway.operation import DEFAULT_PARK_SCORE, SENSORS, safe_landings  # noqa: E402
+from elevator_sway.operation import DEFAULT_PARK_SCORE, OPERATION_DEFAULTS, SENSOR_CODES, safe_landings  # noqa: E402
 from elevator_sway.operation import SwayOperation as OperationComponent  # noqa: E402
 from elevator_sway.parameters import Parameters  # noqa: E402
 
-SENSOR_CODES = {1: "displacement", 2: "acceleration"}
+SENSOR_NAMES = {code: name for name, code in SENSOR_CODES.items()}
 OUTPUTS = ("command.l", "command.landing", "tripped", "trips")
 
 
@@ -44,13 +44,16 @@ class SwayOperation(SafeSlave):
         self.declare("max_score", "parameter", DEFAULT_PARK_SCORE, "1", "the car is parked only at landings whose "
                      "rope and car responses are at most this fraction of their hoistway maxima (default 0.3: a "
                      "margin of 0.2 below the resonance map's safe limit 0.5)", 0.0, 1.0, lo_open=True)
-        self.declare("sensor", "parameter", 1, "1", "1 = roof displacement, 2 = roof acceleration", 1, 2, kind=int)
-        self.declare("trip_level", "parameter", 0.1, "1", "trip threshold of the sensor level, > 0 [m for the "
+        d = OPERATION_DEFAULTS
+        self.declare("sensor", "parameter", SENSOR_CODES[d["sensor"]], "1",
+                     ", ".join(f"{c} = roof {n}" for n, c in SENSOR_CODES.items()), min(SENSOR_NAMES),
+                     max(SENSOR_NAMES), kind=int)
+        self.declare("trip_level", "parameter", d["trip_level"], "1", "trip threshold of the sensor level, > 0 [m for the "
                      "displacement sensor, m/s2 for the acceleration sensor]", 0.0, 100.0, lo_open=True)
-        self.declare("hold_time", "parameter", 2.0, "s", "time the level must stay above trip_level", 0.0, 1e4)
-        self.declare("reset_level", "parameter", 0.05, "1", "reset threshold, > 0 and <= trip_level [m or m/s2, as "
+        self.declare("hold_time", "parameter", d["hold_time"], "s", "time the level must stay above trip_level", 0.0, 1e4)
+        self.declare("reset_level", "parameter", d["reset_level"], "1", "reset threshold, > 0 and <= trip_level [m or m/s2, as "
                      "trip_level]", 0.0, 100.0, lo_open=True)
-        self.declare("reset_time", "parameter", 30.0, "s", "time the level must stay below reset_level before "
+        self.declare("reset_time", "parameter", d["reset_time"], "s", "time the level must stay below reset_level before "
                      "normal service resumes", 0.0, 1e5)
         self.declare("window", "parameter", 0.0, "s", "peak-hold window of the sensor (0 = T1)", 0.0, 1e3)
         self.declare("y_roof", "input", 0.0, "m", "roof displacement relative to the ground (BuildingSway y_roof)")
@@ -69,11 +72,12 @@ class SwayOperation(SafeSlave):
 
     def initialise(self) -> None:
         v = self.values
-        if v["sensor"] not in SENSOR_CODES:
-            raise ValueError(f"sensor = {v['sensor']} must be 1 (displacement) or 2 (acceleration); {list(SENSORS)}")
+        if v["sensor"] not in SENSOR_NAMES:
+            codes = " or ".join(f"{c} ({n})" for c, n in SENSOR_NAMES.items())
+            raise ValueError(f"sensor = {v['sensor']} must be {codes}; {list(SENSOR_CODES)}")
         params = Parameters(T1=v["T1"])
         safe = safe_landings(params, max_score=v["max_score"])
-        self.component = OperationComponent(params, safe, sensor=SENSOR_CODES[v["sensor"]], trip_level=v["trip_level"],
+        self.component = OperationComponent(params, safe, sensor=SENSOR_NAMES[v["sensor"]], trip_level=v["trip_level"],
                                        hold_time=v["hold_time"], reset_level=v["reset_level"],
                                        reset_time=v["reset_time"], window=v["window"] or None, t0=self.time)
         self.log(f"safe landings for T1 = {v['T1']:g} s: {safe}", Fmi2Status.ok, "logAll")

@@ -24,6 +24,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from .building import SineSway, TabulatedSway
+from .operation import OPERATION_DEFAULTS
 from .parameters import ParameterError, Parameters
 from .profile import TABLE2, Profile
 
@@ -354,9 +355,10 @@ _QUAKE_SETTINGS = _RUN_SETTINGS + ("seed", "pga", "ground_csv")
 
 QUAKE_RECORD = 180.0
 """Length of the quake experiments' synthetic ground motion [s] (fixed: a shorter run sees its beginning)."""
-QUAKE_OPERATION = dict(sensor="displacement", trip_level=0.1, hold_time=2.0, reset_level=0.05, reset_time=30.0)
-"""The sway-control operation of the operated quake experiments: roof displacement over 0.1 m for 2 s trips it,
-below 0.05 m for 30 s resets it (the peak-hold window is T1)."""
+QUAKE_OPERATION = dict(OPERATION_DEFAULTS)
+"""The sway-control operation of the operated quake experiments: the operation's defaults
+(:data:`elevator_sway.operation.OPERATION_DEFAULTS`: roof displacement over 0.1 m for 2 s trips it, below 0.05 m
+for 30 s resets it; the peak-hold window is T1)."""
 QUAKE_STEP = 0.01
 """Communication step [s] at which the operated experiments step the operation and the drive (as the FMUs)."""
 

@@ -28,10 +28,16 @@ import numpy as np
 
 from .parameters import ParameterError, Parameters
 
-__all__ = ["SwayOperation", "safe_landings", "OperatedDrive", "SENSORS", "NORMAL", "TRIPPED",
-           "DEFAULT_MAX_SCORE", "DEFAULT_PARK_SCORE"]
+__all__ = ["SwayOperation", "safe_landings", "OperatedDrive", "SENSORS", "SENSOR_CODES", "OPERATION_DEFAULTS",
+           "NORMAL", "TRIPPED", "DEFAULT_MAX_SCORE", "DEFAULT_PARK_SCORE"]
 
 SENSORS = ("displacement", "acceleration")
+SENSOR_CODES = {name: code for code, name in enumerate(SENSORS, start=1)}
+"""The SwayOperation FMU's integer ``sensor`` parameter for each of :data:`SENSORS`: 1 displacement, 2 acceleration."""
+OPERATION_DEFAULTS = {"sensor": "displacement", "trip_level": 0.1, "hold_time": 2.0, "reset_level": 0.05,
+                      "reset_time": 30.0}
+"""The operation's default settings (:class:`SwayOperation`; levels in m for the displacement sensor, times in s):
+roof displacement over 0.1 m for 2 s trips it, below 0.05 m for 30 s resets it."""
 NORMAL, TRIPPED = 0, 1
 DEFAULT_MAX_SCORE = 0.5
 """A landing is rated safe when both its rope-midpoint and car-acceleration responses to the building's sway are
@@ -105,9 +111,11 @@ class SwayOperation:
 
     OUTPUTS = ("command.l", "command.landing", "tripped", "sensor.level", "trips")
 
-    def __init__(self, params: Parameters, safe, *, sensor: str = "displacement", trip_level: float = 0.1,
-                 hold_time: float = 2.0, reset_level: float = 0.05, reset_time: float = 30.0,
-                 window: float | None = None, t0: float = 0.0) -> None:
+    def __init__(self, params: Parameters, safe, *, sensor: str = OPERATION_DEFAULTS["sensor"],
+                 trip_level: float = OPERATION_DEFAULTS["trip_level"], hold_time: float = OPERATION_DEFAULTS["hold_time"],
+                 reset_level: float = OPERATION_DEFAULTS["reset_level"],
+                 reset_time: float = OPERATION_DEFAULTS["reset_time"], window: float | None = None,
+                 t0: float = 0.0) -> None:
         if sensor not in SENSORS:
             raise ParameterError(f"sensor = {sensor!r} must be one of {list(SENSORS)}")
         unit = "m" if sensor == "displacement" else "m/s2"

@@ -85,6 +85,7 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     """
     params = params or Parameters()
     from ..experiments import QUAKE_OPERATION, is_operated, is_quake
+    from ..operation import SENSOR_CODES
 
     quake = is_quake(name)
     sc = _run_experiment(name, params, **settings)
@@ -111,8 +112,7 @@ def experiment_parameters(name: str, params: Parameters | None = None,
     values = {"elevator": elevator, "building": building, "drive": motion}
     if is_operated(name):
         op = dict(QUAKE_OPERATION)
-        values["operation"] = {"T1": params.T1, "sensor": {"displacement": 1, "acceleration": 2}[op.pop("sensor")],
-                               **op}
+        values["operation"] = {"T1": params.T1, "sensor": SENSOR_CODES[op.pop("sensor")], **op}
     return values
 
 
