@@ -74,7 +74,7 @@ def summary(result) -> dict[str, float]:
         out[f"F_{s} steady"] = measures.steady_force_amplitude(result, s)
     for s in measures.SHOES:
         t, f = measures.low_passed(result, f"shoe.J_{s}")
-        m = (t >= drive.t_start) & (t <= drive.t_end) if moving else np.ones(t.size, bool)
+        m = measures.moving_mask(t, drive) if moving else np.ones(t.size, bool)
         out[f"F_{s} lp"] = float(f[m].max())
     rm = ride.ride_measures(result.time, result["car.a_y"], measures.steady_window(result) if moving else None)
     out["A95 Wd"] = rm["a_y_a95_pp_Wd"]
@@ -237,7 +237,7 @@ def candidates(result) -> dict[str, float]:
         out[f"F_{s} roller"] = float(np.sqrt(2.0) * np.std(f[free])) if free.sum() > 1 else float("nan")
         out[f"F_{s} MAD"] = float(np.median(np.abs(f[m] - np.median(f[m]))) / np.sin(np.pi / 4))
         tl, fl = measures.low_passed(result, f"shoe.J_{s}")
-        ml = (tl >= drive.t_start) & (tl <= drive.t_end) if moving else np.ones(tl.size, bool)
+        ml = measures.moving_mask(tl, drive) if moving else np.ones(tl.size, bool)
         out[f"F_{s} lp q95"] = float(np.quantile(fl[ml], 0.95))
     t0, t1 = (drive.t_start, drive.t_end) if moving else (t[0], t[-1])
     out["impulse moving"] = sum(float(np.interp(t1, t, result[f"plate.J_{s}"]) - np.interp(t0, t, result[f"plate.J_{s}"]))

@@ -64,13 +64,12 @@ def _moving_peak_force(result):
     peaks = []
     for s in measures.SHOES:
         t, f = measures.low_passed(result, f"shoe.J_{s}")
-        peaks.append(f[(t >= pr.t_start) & (t <= pr.t_end)].max())
+        peaks.append(f[measures.moving_mask(t, pr)].max())
     return max(peaks)
 
 
 def _moving_min_gap(result):
-    pr = result.scenario.drive
-    m = (result.time >= pr.t_start) & (result.time <= pr.t_end)
+    m = measures.moving_mask(result.time, result.scenario.drive)
     return min(result[f"plate.gap_{s}"][m].min() for s in measures.SHOES)
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from . import filters
 
 __all__ = ["peaks", "clearance_measures", "interval_mean_force", "low_passed", "impact_measures", "steady_amplitude",
-           "steady_force_amplitude", "steady_window", "SHOES", "DEFAULT_CUTOFF"]
+           "steady_force_amplitude", "steady_window", "moving_mask", "SHOES", "DEFAULT_CUTOFF"]
 
 SHOES = ("UL", "UR", "LL", "LR")
 DEFAULT_CUTOFF = 20.0
@@ -134,6 +134,13 @@ def steady_amplitude(t: np.ndarray, x: np.ndarray, t_from: float, t_to: float | 
     if not m.any():
         raise ValueError(f"no samples between t = {t_from} and {t_to}")
     return 0.5 * float(x[m].max() - x[m].min())
+
+
+def moving_mask(t: np.ndarray, drive) -> np.ndarray:
+    """Where the car moves: a boolean array, True where ``drive.t_start <= t <= drive.t_end`` (``t`` [s], ``drive`` a
+    run's :class:`~elevator_sway.profile.Profile`)."""
+    t = np.asarray(t)
+    return (t >= drive.t_start) & (t <= drive.t_end)
 
 
 def steady_window(result) -> tuple[float, float]:

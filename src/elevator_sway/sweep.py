@@ -118,11 +118,10 @@ def case_measures(result) -> dict[str, float]:
             out["clearance_first_exceedance"] = c["rope.first_exceedance"]
     out.update(trip_measures(drive))
     if hasattr(drive, "times"):  # a run: the same peaks while the car moves (without the parked start and end)
-        t = result.time
-        moving = (t >= drive.t_start) & (t <= drive.t_end)
+        moving = measures.moving_mask(result.time, drive)
         for s in measures.SHOES:
             tl, f = measures.low_passed(result, f"shoe.J_{s}")
-            out[f"F_{s}_lowpass_peak_moving"] = float(f[(tl >= drive.t_start) & (tl <= drive.t_end)].max())
+            out[f"F_{s}_lowpass_peak_moving"] = float(f[measures.moving_mask(tl, drive)].max())
             out[f"gap_{s}_min_moving"] = float(result[f"plate.gap_{s}"][moving].min())
     return out
 

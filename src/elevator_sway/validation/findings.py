@@ -371,12 +371,13 @@ def fig14(ctx: _Context) -> list[Finding]:
     """Figure 14: the rope midpoint at 5 m/s, up and down."""
     import numpy as np
 
+    from elevator_sway import measures
+
     up, down = ctx.up, ctx.down
     out: list[Finding] = []
     # Fig. 14: rope midpoint at 5 m/s
     def motion(r):
-        d = r.scenario.drive
-        m = (r.time >= d.t_start) & (r.time <= d.t_end)
+        m = measures.moving_mask(r.time, r.scenario.drive)
         return r.time[m], r["rope.y_mid"][m]
 
     tu, yu = motion(up)
@@ -474,14 +475,13 @@ def fig16(ctx: _Context) -> list[Finding]:
     """Figure 16: the plate displacement moving against parked."""
     import numpy as np
 
+    from elevator_sway import measures
+
     p, parked, upper, up, down = ctx.p, ctx.parked, ctx.upper, ctx.up, ctx.down
     out: list[Finding] = []
     # Fig. 16: plate displacement while moving vs parked
     def penetration(r, moving: bool) -> float:
-        m = np.ones(r.time.size, bool)
-        if moving:
-            dr = r.scenario.drive
-            m = (r.time >= dr.t_start) & (r.time <= dr.t_end)
+        m = measures.moving_mask(r.time, r.scenario.drive) if moving else np.ones(r.time.size, bool)
         return float(max(np.abs(r[f"plate.gap_{s}"][m] - p.d0).max() for s in ("UL", "UR")))
 
     moving = {"up": penetration(up, True), "down": penetration(down, True)}
