@@ -193,17 +193,18 @@ ADVANCE_BUFFERS = 7
 @njit(cache=True)
 def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi,
             split_min, ratio_power, records):
-    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written, shoe data).
+    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written, shoe data), the shoe
+    data being ``shoes`` itself.
 
     ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
-    interpolation inside a step). State arrays and ``carry`` are updated in
-    place; ``shoes`` holds the shoe data of the current state. :func:`advance_in` with new scratch arrays.
+    interpolation inside a step). State arrays, ``carry`` and ``shoes`` (the shoe data of the current state) are
+    updated in place. :func:`advance_in` with new scratch arrays.
     """
     phi_up, phi_low, z_cache = system.new_scratch(model.n_modes)
     status, n_rec = advance_in(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model,
                                psi, phi, split_min, ratio_power, records, np.empty((ADVANCE_BUFFERS, X_io.size)),
                                np.empty_like(shoes), phi_up, phi_low, z_cache, np.empty(inputs.shape[1]))
-    return status, n_rec, shoes.copy()
+    return status, n_rec, shoes
 
 
 @njit(cache=True)
@@ -543,13 +544,12 @@ class Solver:
         (after appending the good rows to ``out``)."""
         p = self.params
         try:
-            status, n_rec, shoes = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                           inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
-                                           p.zhai_split_min, p.zhai_ratio_power, records)
+            status, n_rec, _ = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
+                                       inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
+                                       p.zhai_split_min, p.zhai_ratio_power, records)  # (self.shoes in place)
         except ZeroDivisionError:
             raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
                                   "the state or the inputs left the model's range") from None
-        self.shoes[...] = shoes
         if out is not None:
             out.append(records[:n_rec])
         if status != STATUS_OK:
