@@ -255,7 +255,7 @@ def test_a_record_in_the_wrong_units_is_refused(tmp_path):
     read_ground_motion(ms2)  # 12 m/s2 is a (strong) record
     with pytest.raises(GroundMotionError, match="sample 3"):
         read_ground_motion(ms2, units="g")
-    with pytest.raises(SwayError, match="other units"):
+    with pytest.raises(SwayError, match=r"ground_a: sample 2 \(t = 1 s\).*wrong units"):
         ModalSway([0.0, 1.0], [0.0, 150.0])
 
 

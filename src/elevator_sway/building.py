@@ -13,7 +13,7 @@ from numba import njit
 
 __all__ = ["mode_shape", "SineSway", "TabulatedSway", "ModalSway", "SwayError", "CUBIC_PARTICIPATION",
            "oscillator_propagator", "mode_shape_at", "modal_forcing", "modal_propagate", "modal_acceleration",
-           "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION"]
+           "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION", "check_ground_acceleration"]
 
 MAX_GROUND_ACCELERATION = 100.0
 """Largest |ground acceleration| a record may hold [m/s2] (about 10 g; the strongest records reach 3-4 g): beyond
@@ -31,6 +31,37 @@ integral(psi) / integral(psi^2) over s = z / H in [0, 1] = 0.375 / 0.23571 = 1.5
 
 class SwayError(ValueError):
     """A sway signal that cannot be used (non-finite values, bad time base)."""
+
+
+def check_ground_acceleration(t: np.ndarray, a: np.ndarray, source: str, units: str | None = None,
+                              error: type[ValueError] = SwayError) -> None:
+    """Refuse a ground acceleration record beyond :data:`MAX_GROUND_ACCELERATION` (10 g) as one in other units.
+
+    Parameters
+    ----------
+    t : array of float
+        Sample times [s].
+    a : array of float
+        Ground acceleration at ``t`` [m/s2].
+    source : str
+        What the record is, for the message (a file name, or the parameter it was passed as).
+    units : str, optional
+        The units the values were read in before conversion and scaling to ``a`` (named in the message).
+    error : type
+        The exception to raise (default :class:`SwayError`).
+
+    Returns
+    -------
+    None
+        Raises ``error`` naming ``source``, the first sample over the limit (1-based) and its time.
+    """
+    big = np.flatnonzero(np.abs(a) > MAX_GROUND_ACCELERATION)
+    if big.size:
+        i = int(big[0])
+        read = f" after the units ({units}) and scale" if units is not None else ""
+        raise error(f"{source}: sample {i + 1} (t = {t[i]:g} s): acceleration {a[i]:.6g} m/s2{read} exceeds "
+                    f"{MAX_GROUND_ACCELERATION:g} m/s2 (10 g): wrong units (cm/s2? g read as m/s2 or the other way "
+                    "round?)")
 
 
 def mode_shape(z, H: float):
@@ -300,10 +331,7 @@ class ModalSway:
         grids = []
         if t is not None:
             t, a = _checked_series("ground acceleration record", t, "ground_a", ground_a)
-            big = np.flatnonzero(np.abs(a) > MAX_GROUND_ACCELERATION)
-            if big.size:
-                raise SwayError(f"ground acceleration record: ground_a[{big[0]}] = {a[big[0]]!r} m/s2 exceeds "
-                                f"{MAX_GROUND_ACCELERATION:g} m/s2 (10 g): is the record in other units?")
+            check_ground_acceleration(t, a, "ground acceleration record ground_a")
             grids.append(t)
         if wind_t is not None:
             wind_t, wind_force = _checked_series("wind force record", wind_t, "wind_force", wind_force)

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .building import DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION
+from .building import DEFAULT_MODAL_MASS, check_ground_acceleration
 
 __all__ = ["STANDARD_GRAVITY", "GroundMotion", "GroundMotionError", "read_at2", "read_ground_csv", "WindForce",
            "read_wind_csv", "read_ground_motion", "von_karman_psd", "davenport_psd", "roof_acceleration_gain",
@@ -115,12 +115,7 @@ def _finish(t, a_file, *, dt, title, source, file_units, scale, baseline_correct
     scale = _positive("scale", scale)
     to_si = _positive("g", g) if file_units == "g" else 1.0
     a = np.asarray(a_file, dtype=float) * (to_si * scale)
-    big = np.flatnonzero(np.abs(a) > MAX_GROUND_ACCELERATION)
-    if big.size:
-        i = int(big[0])
-        raise GroundMotionError(f"{source}: sample {i + 1} (t = {t[i]:g} s): acceleration {a[i]:.6g} m/s2 after the "
-                                f"units ({file_units}) and scale exceeds {MAX_GROUND_ACCELERATION:g} m/s2 (10 g): "
-                                "wrong units (cm/s2? g read as m/s2 or the other way round?)")
+    check_ground_acceleration(t, a, source, file_units, GroundMotionError)
     base = 0.0
     if baseline_correct:
         base = _time_mean(t, a)
