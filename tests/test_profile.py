@@ -232,3 +232,59 @@ def test_refuses_bad_t_start(t_start):
     """A negative or non-finite t_start raises ProfileError naming t_start."""
     with pytest.raises(ProfileError, match="t_start"):
         Profile(167.4, 150.0, 36.0, 5.0, 1.0, direction="up", t_start=t_start)
+
+
+def _python_table(l_start, l_total, t_total, v_max, a_max, direction, t_start):
+    """The profile table as the Python class built it before the construction was compiled: the stage times in
+    Python floats, the stage starts by np.cumsum, each stage's start state by stepping stage_kinematics's Python
+    body (``py_func``) through the stages before it."""
+    from elevator_sway.profile import stage_kinematics
+
+    t_j = t_total - l_total / v_max - v_max / a_max
+    t_a = v_max / a_max - t_j
+    t_v = t_total - 4 * t_j - 2 * t_a
+    tj, ta, tv = max(t_j, 0.0), max(t_a, 0.0), max(t_v, 0.0)
+    durations = np.array([tj, ta, tj, tv, tj, ta, tj])
+    starts = np.concatenate([[0.0], np.cumsum(durations)[:-1]])
+    states = [(0.0, 0.0)]
+    for k in range(6):
+        s, v, _, _ = stage_kinematics.py_func(k, float(durations[k]), states[-1][0], states[-1][1], a_max,
+                                               float(durations[k]))
+        states.append((s, v))
+    sign = -1.0 if direction == "up" else 1.0
+    return np.concatenate([[l_start, sign, a_max, t_start, t_total, l_total], starts, durations,
+                           [s for s, _ in states], [v for _, v in states]])
+
+
+def test_compiled_construction_equals_the_python_one_bit_for_bit():
+    """Profile.table comes from the compiled profile_fill (shared with the drive's planning and the native FMU):
+    bit-identical to the construction in Python (_python_table) over the Table 2 cases and 400 seeded random runs
+    across the whole feasible band of run times, both directions."""
+    rng = np.random.default_rng(16)
+    runs = [(L_BOTTOM, L_TOTAL, t, v, a, d, 5.0) for v, a, t in TABLE2.values() for d in ("up", "down")]
+    while len(runs) < 400:
+        l_total, v, a = rng.uniform(0.01, 300.0), rng.uniform(0.1, 10.0), rng.uniform(0.05, A_MAX_LIMIT)
+        lo, hi = l_total / v + v / a, min(l_total / v + 2 * v / a, 2 * l_total / v)
+        if hi > lo:
+            runs.append((rng.uniform(0, 300.0), l_total, rng.uniform(lo, hi), v, a, ("up", "down")[len(runs) % 2],
+                         rng.uniform(0.0, 20.0)))
+    for run in runs:
+        run = tuple(float(x) if not isinstance(x, str) else x for x in run)
+        assert np.array_equal(Profile(*run).table, _python_table(*run)), run
+
+
+def test_profile_fill_refuses_without_touching_the_table():
+    """A run the compiled construction refuses returns its code and leaves the table as it was (the drive keeps
+    its run when a re-plan cannot be constructed); the codes name the checks in order."""
+    from elevator_sway.profile import PE_DIRECTION, PE_T_J, PE_T_START, PE_V_MAX, PROFILE_OK, profile_fill
+
+    table = Profile(L_BOTTOM, L_TOTAL, 36.0, 5.0, 1.0, "up", 5.0).table
+    before = table.copy()
+    for args, code in (((L_BOTTOM, L_TOTAL, 10.0, 5.0, 1.0, 0.0, 5.0), PE_DIRECTION),
+                       ((L_BOTTOM, L_TOTAL, 10.0, 5.0, 1.0, -1.0, -5.0), PE_T_START),
+                       ((L_BOTTOM, L_TOTAL, 10.0, math.inf, 1.0, -1.0, 5.0), PE_V_MAX),
+                       ((L_BOTTOM, L_TOTAL, 10.0, 5.0, 1.0, -1.0, 5.0), PE_T_J)):
+        assert profile_fill(table, *args) == code
+        assert np.array_equal(table, before)
+    assert profile_fill(table, L_BOTTOM, 100.0, 30.0, 5.0, 1.0, 1.0, 0.0) == PROFILE_OK
+    assert np.array_equal(table, Profile(L_BOTTOM, 100.0, 30.0, 5.0, 1.0, "down", 0.0).table)
