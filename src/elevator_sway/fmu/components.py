@@ -14,6 +14,7 @@ step's end. The FMU adapters in ``fmu_src/`` only map FMI variables onto these.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -22,7 +23,14 @@ from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCEL
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
-from ..profile import A_MAX_LIMIT, PROFILE_TABLE_SIZE, TABLE_STARTS, TABLE_V0, Profile, ProfileError
+from ..profile import (
+    A_MAX_LIMIT,
+    PROFILE_OK,
+    PROFILE_TABLE_SIZE,
+    Profile,
+    profile_error,
+    stage_times_code,
+)
 from ..slots import indices
 from ..solver import (
     COLUMNS,
@@ -39,7 +47,7 @@ from ..solver import (
     stability_bound,
 )
 from . import kernels
-from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, ArrayTable, pack_model
+from .fastpath import DECLINED, DIVERGED, DONE, IN_PROGRESS, NEED_SETUP, PLANNED, ArrayTable, pack_model
 from .kernels import dt_key
 
 __all__ = ["check_step", "FIXED_PARAMETERS", "RAIL_PARAMETERS", "ElevatorComponent", "BuildingComponent",
@@ -453,6 +461,11 @@ class BuildingComponent:
         kernels.building_outputs(self.cfg, self.state, self.out)
 
 
+def _number(value, kinds=numbers.Real) -> float:
+    """``value`` as a float for the compiled checks, NaN (refused there) if it is not one of ``kinds``."""
+    return float(value) if isinstance(value, kinds) else math.nan
+
+
 class DriveComponent:
     """The seven-stage run (MODEL.md §8): outputs l [m], v [m/s], a [m/s2], jerk [m/s3] at the current time,
     l_stop [m], the rope length at which the car will next be at rest, and l_brake [m], the nearest rope length
@@ -476,18 +489,9 @@ class DriveComponent:
                  parked: bool = False) -> None:
         self.profile = ParkedDrive(l_start) if parked else Profile(l_start, l_total, t_total, v_max, a_max, direction,
                                                                     t_start)
-        if min(self.profile.l_start, self.profile.l_end) <= 0.0:
-            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
-                                 f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
-        for name, value, hi in (("v_max", v_max, 20.0), ("a_max", a_max, A_MAX_LIMIT)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and 0 < value <= hi):
-                raise ParameterError(f"{name} = {value!r} must lie in (0, {hi:g}]")
-        parked_at = self.profile.l_start if parked else 0.0
-        cfg = {"parked": 1.0 if parked else 0.0, "l_parked": parked_at, "v_max": float(v_max), "a_max": float(a_max)}
-        self.cfg = np.array([cfg[name] for name in kernels.DRIVE_CFG])
-        self.profile_table = np.zeros(PROFILE_TABLE_SIZE) if parked else self.profile.table.copy()
+        self.cfg = np.zeros(len(kernels.DRIVE_CFG))
+        self.profile_table = np.zeros(PROFILE_TABLE_SIZE)
         self.state = np.zeros(len(kernels.DRIVE_STATE))
-        self.state[kernels.DS_T] = float(t0)
         self.out = np.zeros(len(kernels.DRIVE_OUT))
         self.inputs = np.zeros(len(kernels.DRIVE_IN))
         table = ArrayTable()
@@ -497,9 +501,22 @@ class DriveComponent:
             table.add(arrays[name])
         self.table = table.packed()
         self._arrays = table
-        self.history = [(float(t0), bool(parked), float(parked_at), self.profile_table.copy())]
-        """The runs followed: (from time [s], parked, l_parked [m], profile table (:func:`profile_at`))."""
-        kernels.drive_outputs(self.table)
+        # (the profile is checked above, with the library's messages; the compiled setup constructs it again)
+        code = kernels.drive_configure(self.table, bool(parked), float(l_start), _number(l_total), _number(t_total),
+                                       _number(v_max, (int, float)), _number(a_max, (int, float)),
+                                       -1.0 if direction == "up" else 1.0, _number(t_start), float(t0))
+        if code == kernels.DE_ROPE_LENGTH:
+            raise ParameterError(f"l_start = {l_start:g} m with l_total = {l_total:g} m ({direction}) runs from a rope "
+                                 f"length of {self.profile.l_start:g} m to {self.profile.l_end:g} m: it must stay > 0")
+        if code in (kernels.DE_V_MAX, kernels.DE_A_MAX):
+            name, value, hi = (("v_max", v_max, kernels.V_MAX_LIMIT) if code == kernels.DE_V_MAX else
+                               ("a_max", a_max, A_MAX_LIMIT))
+            raise ParameterError(f"{name} = {value!r} must lie in (0, {hi:g}]")
+        if code != PROFILE_OK:
+            raise profile_error(code, l_total, t_total, v_max, a_max, direction, t_start)
+        self.history = [(float(t0), bool(parked), float(self.cfg[kernels.DC_L_PARKED]), self.profile_table.copy())]
+        """The runs followed: (from time [s], parked, l_parked [m], profile table (:func:`profile_at`)), as stepped
+        here (a pythonfmu FMU stepped by its compiled fast path, which plans there, records none of its own)."""
 
     fast_step = kernels.DRIVE_FAST
     """Address of the compiled step on :attr:`table` (for the FMU's C shim)."""
@@ -514,8 +531,13 @@ class DriveComponent:
         """l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] at the current time."""
         return dict(zip(kernels.DRIVE_OUT, self.out.tolist()))
 
+    def _record(self, t: float) -> None:
+        """Add the run followed from time t [s] to :attr:`history`."""
+        self.history.append((float(t), bool(self.cfg[kernels.DC_PARKED]), float(self.cfg[kernels.DC_L_PARKED]),
+                             self.profile_table.copy()))
+
     def plan(self, t: float, l_target: float) -> None:
-        """Act on the command ``l_target`` [m] (> 0) at time ``t`` [s].
+        """Act on the command ``l_target`` [m] (> 0) at time ``t`` [s] (:func:`kernels.drive_plan`, the step's own).
 
         At rest: start the run to it, the seven-stage profile with the drive's a_max and the top speed
         min(v_max, sqrt(a_max d / 1.5)) over the distance d, its jerk stages as long as its constant-acceleration
@@ -524,62 +546,41 @@ class DriveComponent:
 
         In flight (accelerating or cruising, :meth:`replan`): stop at the target instead if it lies at or beyond
         l_brake in the direction of travel; else defer the command until the car stands still.
+
+        Raises InputError for a target that is not a rope length > 0, ProfileError (the library's message, nothing
+        changed) for a run to it that cannot exist.
         """
         if not (math.isfinite(l_target) and l_target > 0):
             raise InputError(f"command.l = {l_target!r} m must be a rope length > 0 (or 0: no command)")
-        if not kernels.drive_at_rest(self.table, float(t)):
-            if not self.replan(t, l_target):
-                self.state[kernels.DS_DEFERRED] = l_target
-            return
-        l_now = self.out[0]
-        d = abs(l_target - l_now)
-        if d < 1e-3:
-            self.cfg[kernels.DC_PARKED], self.cfg[kernels.DC_L_PARKED] = 1.0, l_now
-        else:
-            v_max, a_max = self.cfg[kernels.DC_V_MAX], self.cfg[kernels.DC_A_MAX]
-            v = min(v_max, math.sqrt(a_max * d / 1.5))
-            run = Profile(l_now, d, d / v + 1.5 * v / a_max, v, a_max, "up" if l_target < l_now else "down", t)
-            self.profile_table[:] = run.table
-            self.cfg[kernels.DC_PARKED], self.cfg[kernels.DC_L_PARKED] = 0.0, 0.0
-        self.state[kernels.DS_HANDLED] = l_target
-        self.state[kernels.DS_DEFERRED] = 0.0
-        self.history.append((float(t), bool(self.cfg[kernels.DC_PARKED]), float(self.cfg[kernels.DC_L_PARKED]),
-                             self.profile_table.copy()))
+        code = kernels.drive_plan(self.table, float(t), float(l_target))
+        if code == kernels.DRIVE_PLANNED:
+            self._record(t)
+        elif code != kernels.DRIVE_DEFERRED:
+            d, t_total, v, _ = kernels.drive_run_to(float(self.out[0]), float(l_target),
+                                                    float(self.cfg[kernels.DC_V_MAX]), float(self.cfg[kernels.DC_A_MAX]))
+            a_max = float(self.cfg[kernels.DC_A_MAX])
+            raise profile_error(code, d, t_total, v, a_max, t_start=float(t),
+                                stage=stage_times_code(d, t_total, v, a_max)[1:])
 
     def replan(self, t: float, l_target: float) -> bool:
         """Re-plan the run in flight at time ``t`` [s] so that the car comes to rest at ``l_target`` [m]; returns
-        False (and changes nothing) if it cannot.
+        False (and changes nothing) if it cannot (:func:`kernels.drive_replan`).
 
         It can if the target lies at or beyond the brake point l_brake (:func:`kernels.drive_brake_point`) in the
         direction of travel: the run then keeps its start, its acceleration (stages 1-3), its cruise speed and
         its deceleration (stages 5-7, a_max and jerk unchanged); only the cruise (stage 4) is shortened or
         lengthened by the difference in distance over the cruise speed. Its motion up to t is unchanged.
         """
-        table = self.profile_table
-        l_start, sign, a_max, t_start, t_total, l_total = (float(x) for x in table[:6])
-        v = float(table[TABLE_V0 + 3])  # the cruise speed (the run's v_max)
-        d = sign * (l_target - l_start)  # the target's distance along the run from its start
-        brake = sign * (float(kernels.drive_brake_point(table, float(t))) - l_start)
-        if t - t_start >= table[TABLE_STARTS + 4] or d < brake - 1e-9 or v <= 0.0:
+        if not kernels.drive_replan(self.table, float(t), float(l_target)):
             return False
-        delta = d - l_total
-        try:
-            run = Profile(l_start, l_total + delta, t_total + delta / v, v, a_max, "up" if sign < 0 else "down",
-                          t_start)
-        except ProfileError:  # (rounding at the edge of the cruise: finish the run instead)
-            return False
-        self.profile_table[:] = run.table
-        self.state[kernels.DS_HANDLED] = l_target
-        self.state[kernels.DS_DEFERRED] = 0.0
-        kernels.drive_outputs(self.table)
-        self.history.append((float(t), False, 0.0, self.profile_table.copy()))
+        self._record(t)
         return True
 
     def step(self, t: float, h: float, command: float | None = None) -> dict[str, float]:
         """Advance from ``t`` (the current time) to ``t + h`` [s] with the command ``command`` [m] given at t (None:
         the value in :attr:`inputs`); returns l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] there.
-        Raises
-        InputError for a step that does not follow on or a command that is not a rope length >= 0."""
+        Raises InputError for a step that does not follow on or a command that is not a rope length >= 0, and
+        ProfileError for a run to the command that cannot exist (:meth:`plan`)."""
         if command is not None:
             self.inputs[kernels.DI_COMMAND] = command
         check_step(t, h, self.time)
@@ -587,10 +588,11 @@ class DriveComponent:
         if not (math.isfinite(c) and c >= 0):
             raise InputError(f"command.l = {c!r} m must be a rope length > 0, or 0 for no command")
         code = kernels.drive_step(self.table, float(t), float(h))
-        if code == NEED_SETUP:
-            self.plan(float(t), c)
-            code = kernels.drive_step(self.table, float(t), float(h))
-        if code != DONE:
+        if code == PLANNED:
+            self._record(t)
+        elif code == DECLINED:
+            self.plan(float(t), c)  # the run it could not plan: raises ProfileError with the message
+        if code not in (DONE, PLANNED):
             raise InputError(f"the drive step from t = {t!r} s over h = {h!r} s was refused")
         return self.outputs
 

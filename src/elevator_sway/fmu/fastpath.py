@@ -17,7 +17,8 @@ Pieces:
 - :class:`ShimLink` is the Python side of the handshake with the shim: an instance claims its shim instance
   while pythonfmu constructs it, and publishes (step function, table, variables) whenever its arrays are ready.
 
-Step functions return :data:`DONE` when they advanced, anything else when Python must take the step.
+Step functions return :data:`DONE` (or :data:`PLANNED`) when they advanced, anything else when Python must take
+the step.
 """
 from __future__ import annotations
 
@@ -32,11 +33,12 @@ from numba.extending import intrinsic
 from ..system import Model
 
 __all__ = ["ArrayTable", "ShimLink", "f64_1d", "f64_2d", "i64_1d", "pack_model", "unpack_model", "STEP_SIGNATURE",
-           "DONE", "DECLINED", "NEED_SETUP", "DIVERGED", "IN_PROGRESS", "MODEL_ENTRIES", "fastpath_enabled"]
+           "DONE", "DECLINED", "NEED_SETUP", "DIVERGED", "PLANNED", "IN_PROGRESS", "MODEL_ENTRIES", "fastpath_enabled"]
 
-DONE, DECLINED, NEED_SETUP, DIVERGED = 1, 2, 3, 4
+DONE, DECLINED, NEED_SETUP, DIVERGED, PLANNED = 1, 2, 3, 4, 5
 """Step results: advanced; declined before touching the state (Python takes the step and names what is wrong);
-a cached quantity is missing (Python computes it and retries); diverged (the state is lost; Python reports)."""
+a cached quantity is missing (Python computes it and retries); diverged (the state is lost; Python reports);
+advanced after acting on an input (the drive planned a run: a step as good as DONE, which Python may record)."""
 IN_PROGRESS = 9.0
 """Status a step function writes before it changes the state and clears after: still set on the next call means
 the compiled step stopped half way (an exception inside a cfunc is only printed), which Python reports."""

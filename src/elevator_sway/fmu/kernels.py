@@ -21,7 +21,21 @@ from ..building import (
     oscillator_propagator,
 )
 from ..inputs import INPUT_OK, INPUTS, N_INPUTS, input_rule_broken
-from ..profile import A_MAX_LIMIT, TABLE_S0, TABLE_STARTS, TABLE_V0, profile_at
+from ..profile import (
+    A_MAX_LIMIT,
+    PROFILE_OK,
+    TABLE_A_MAX,
+    TABLE_L_START,
+    TABLE_L_TOTAL,
+    TABLE_S0,
+    TABLE_SIGN,
+    TABLE_STARTS,
+    TABLE_T_START,
+    TABLE_T_TOTAL,
+    TABLE_V0,
+    profile_at,
+    profile_fill,
+)
 from ..slots import indices, offsets
 from ..solver import (
     ADAPT_BLOCK,
@@ -44,6 +58,7 @@ from .fastpath import (
     IN_PROGRESS,
     MODEL_ENTRIES,
     NEED_SETUP,
+    PLANNED,
     STEP_SIGNATURE,
     f64_1d,
     f64_2d,
@@ -51,8 +66,9 @@ from .fastpath import (
 )
 
 __all__ = ["elevator_scratch", "step_ok", "dt_key", "elevator_step", "building_step", "drive_step", "drive_outputs",
-           "drive_at_rest", "elevator_inputs_ok", "building_outputs", "elevator_start", "elevator_input_rule",
-           "ELEVATOR_FAST", "BUILDING_FAST", "DRIVE_FAST", "L_GRID"]
+           "drive_at_rest", "drive_configure", "drive_plan", "drive_replan", "drive_run_to", "elevator_inputs_ok",
+           "building_outputs", "elevator_start", "elevator_input_rule", "ELEVATOR_FAST", "BUILDING_FAST",
+           "DRIVE_FAST", "L_GRID"]
 
 L_GRID = 0.5
 """Grid [m] of the rope-length ranges whose stability bounds are cached (a parked car reuses one)."""
@@ -134,6 +150,16 @@ DS_T, DS_HANDLED, DS_DEFERRED = range(len(DRIVE_STATE))
 DRIVE_IN = ("command.l",)
 """The commanded target rope length [m] (the SwayOperation's command.l; 0 = no command)."""
 DI_COMMAND = 0
+V_MAX_LIMIT = 20.0
+"""Largest top speed [m/s] a drive takes."""
+DRIVE_DEFERRED, DRIVE_PLANNED = 0, 1
+"""Results of :func:`drive_plan` (besides a :func:`elevator_sway.profile.profile_fill` code): the command waits
+until the car stands still; the drive acted on it (a new run, a park, or the run re-planned)."""
+DRIVE_ERRORS = ("rope_length", "v_max", "a_max")
+"""What :func:`drive_configure` refuses besides the profile (:data:`elevator_sway.profile.PROFILE_ERRORS`): a run
+(or a parked car) at a rope length <= 0, v_max outside (0, V_MAX_LIMIT], a_max outside (0, A_MAX_LIMIT]."""
+DE_FIRST = 40
+DE_ROPE_LENGTH, DE_V_MAX, DE_A_MAX = range(DE_FIRST, DE_FIRST + len(DRIVE_ERRORS))
 
 
 def elevator_scratch(n: int, n_modes: int) -> dict[str, np.ndarray]:
@@ -443,8 +469,9 @@ def drive_brake_point(table, t):
     to rest from time t [s] within its limits: where it stands when at rest; while it accelerates or cruises, the
     end of its own deceleration (stages 5-7, the run's a_max and jerk) begun at the later of t and the cruise's
     start; once it decelerates, the end of the run. Moving the stop there or beyond only shortens or lengthens the
-    cruise (:meth:`elevator_sway.fmu.components.DriveComponent.plan`)."""
-    l_start, sign, t_start, t_total, l_total = table[0], table[1], table[3], table[4], table[5]
+    cruise (:func:`drive_replan`)."""
+    l_start, sign, t_start = table[TABLE_L_START], table[TABLE_SIGN], table[TABLE_T_START]
+    t_total, l_total = table[TABLE_T_TOTAL], table[TABLE_L_TOTAL]
     tl = t - t_start
     if tl <= 0.0:
         return l_start
@@ -466,7 +493,7 @@ def drive_outputs(tab):
     else:
         table = f64_1d(tab, D_PROFILE)
         out[0], out[1], out[2], out[3] = profile_at(table, state[DS_T])
-        out[4] = table[0] + table[1] * table[5]  # l_start + sign l_total: the end of the run
+        out[4] = table[TABLE_L_START] + table[TABLE_SIGN] * table[TABLE_L_TOTAL]  # the end of the run
         out[5] = drive_brake_point(table, state[DS_T])
 
 
@@ -477,33 +504,145 @@ def drive_at_rest(tab, t):
     if cfg[DC_PARKED] != 0.0:
         return True
     table = f64_1d(tab, D_PROFILE)
-    return t <= table[3] or t >= table[3] + table[4]
+    return t <= table[TABLE_T_START] or t >= table[TABLE_T_START] + table[TABLE_T_TOTAL]
+
+
+@njit(cache=True)
+def drive_configure(tab, parked, l_start, l_total, t_total, v_max, a_max, sign, t_start, t0):
+    """Set up the drive's table for its parameters at time t0 [s] (the one setup of
+    :class:`~elevator_sway.fmu.components.DriveComponent` and of the native ElevatorDrive): ``parked`` (the car
+    stands at l_start [m]) or the seven-stage run (:func:`elevator_sway.profile.profile_fill`: l_start, l_total [m],
+    t_total [s], v_max [m/s], a_max [m/s2], sign -1 up / +1 down, t_start [s]); v_max and a_max are also the
+    limits of the runs a command starts. The outputs are those at t0; the input is left as it is.
+
+    Returns PROFILE_OK (0), a profile code (:data:`elevator_sway.profile.PROFILE_ERRORS`, not parked), or
+    DE_ROPE_LENGTH (the run reaches a rope length <= 0), DE_V_MAX, DE_A_MAX (:data:`DRIVE_ERRORS`), in that
+    order."""
+    cfg, table, state = f64_1d(tab, D_CFG), f64_1d(tab, D_PROFILE), f64_1d(tab, D_STATE)
+    if parked:
+        for i in range(table.size):
+            table[i] = 0.0
+        l_end = l_start
+    else:
+        code = profile_fill(table, l_start, l_total, t_total, v_max, a_max, sign, t_start)
+        if code != PROFILE_OK:
+            return code
+        l_end = l_start + sign * l_total
+    if min(l_start, l_end) <= 0.0:
+        return DE_ROPE_LENGTH
+    if not (0.0 < v_max <= V_MAX_LIMIT):
+        return DE_V_MAX
+    if not (0.0 < a_max <= A_MAX_LIMIT):
+        return DE_A_MAX
+    cfg[DC_PARKED], cfg[DC_L_PARKED] = (1.0, l_start) if parked else (0.0, 0.0)
+    cfg[DC_V_MAX], cfg[DC_A_MAX] = v_max, a_max
+    for i in range(state.size):
+        state[i] = 0.0
+    state[DS_T] = t0
+    drive_outputs(tab)
+    return PROFILE_OK
+
+
+@njit(cache=True)
+def drive_run_to(l_now, l_target, v_max, a_max):
+    """The run from rest at rope length l_now [m] to l_target [m] within v_max [m/s] and a_max [m/s2]: the
+    seven-stage profile with the top speed v = min(v_max, sqrt(a_max d / 1.5)) over the distance d and its jerk
+    stages as long as its constant-acceleration stages (t_j = t_a = v / (2 a_max)), so t_total = d / v +
+    1.5 v / a_max. Returns (d [m], t_total [s], v [m/s], sign: -1 up, +1 down)."""
+    d = abs(l_target - l_now)
+    v = min(v_max, math.sqrt(a_max * d / 1.5))
+    return d, d / v + 1.5 * v / a_max, v, -1.0 if l_target < l_now else 1.0
+
+
+@njit(cache=True)
+def drive_replan(tab, t, l_target):
+    """Re-plan the run in flight at time t [s] so that the car comes to rest at l_target [m]; returns False (and
+    changes nothing) if it cannot.
+
+    It can if the target lies at or beyond the brake point l_brake (:func:`drive_brake_point`) in the direction
+    of travel, while the car accelerates or cruises: the run then keeps its start, its acceleration (stages 1-3),
+    its cruise speed and its deceleration (stages 5-7, a_max and jerk unchanged); only the cruise (stage 4) is
+    shortened or lengthened by the difference in distance over the cruise speed. Its motion up to t is
+    unchanged. On success the command is marked handled and the outputs are those at the drive's time."""
+    table, state = f64_1d(tab, D_PROFILE), f64_1d(tab, D_STATE)
+    l_start, sign, a_max = table[TABLE_L_START], table[TABLE_SIGN], table[TABLE_A_MAX]
+    t_start, t_total, l_total = table[TABLE_T_START], table[TABLE_T_TOTAL], table[TABLE_L_TOTAL]
+    v = table[TABLE_V0 + 3]  # the cruise speed (the run's v_max)
+    d = sign * (l_target - l_start)  # the target's distance along the run from its start
+    brake = sign * (drive_brake_point(table, t) - l_start)
+    if t - t_start >= table[TABLE_STARTS + 4] or d < brake - 1e-9 or v <= 0.0:
+        return False
+    delta = d - l_total
+    # (a run the construction refuses, rounding at the edge of the cruise: finish the run instead)
+    if profile_fill(table, l_start, l_total + delta, t_total + delta / v, v, a_max, -1.0 if sign < 0 else 1.0,
+                    t_start) != PROFILE_OK:
+        return False
+    state[DS_HANDLED], state[DS_DEFERRED] = l_target, 0.0
+    drive_outputs(tab)
+    return True
+
+
+@njit(cache=True)
+def drive_plan(tab, t, l_target):
+    """Act on the command l_target [m] (> 0) at time t [s].
+
+    At rest (parked, or before or after its run: a run not yet started is cancelled): start the run to it
+    (:func:`drive_run_to`), or park where the car is if the target lies within 1 mm. In flight: re-plan the run
+    to stop there (:func:`drive_replan`) if the target lies at or beyond l_brake in the direction of travel, else
+    defer the command (``deferred``) until the car stands still.
+
+    Returns DRIVE_PLANNED (the command is handled), DRIVE_DEFERRED, or the
+    :func:`elevator_sway.profile.profile_fill` code of a run it could not construct (nothing changed)."""
+    cfg, table, state, out = f64_1d(tab, D_CFG), f64_1d(tab, D_PROFILE), f64_1d(tab, D_STATE), f64_1d(tab, D_OUT)
+    if not drive_at_rest(tab, t):
+        if drive_replan(tab, t, l_target):
+            return DRIVE_PLANNED
+        state[DS_DEFERRED] = l_target
+        return DRIVE_DEFERRED
+    l_now = out[0]
+    if abs(l_target - l_now) < 1e-3:
+        cfg[DC_PARKED], cfg[DC_L_PARKED] = 1.0, l_now
+    else:
+        d, t_total, v, sign = drive_run_to(l_now, l_target, cfg[DC_V_MAX], cfg[DC_A_MAX])
+        code = profile_fill(table, l_now, d, t_total, v, cfg[DC_A_MAX], sign, t)
+        if code != PROFILE_OK:
+            return code
+        cfg[DC_PARKED], cfg[DC_L_PARKED] = 0.0, 0.0
+    state[DS_HANDLED], state[DS_DEFERRED] = l_target, 0.0
+    return DRIVE_PLANNED
 
 
 @njit(cache=True)
 def drive_step(tab, t, h):
-    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m] at t + h.
+    """One communication step of the drive: l [m], v [m/s], a [m/s2], jerk [m/s3], l_stop [m], l_brake [m] at
+    t + h.
 
-    The command ``command.l`` given at t (a target rope length [m], 0 = none) is acted on once: the step returns
-    NEED_SETUP and the Python side plans (:meth:`~elevator_sway.fmu.components.DriveComponent.plan`): from rest, a
-    run to it; in flight, a new stop there if it lies at or beyond the brake point (l_brake) in the direction of
-    travel, else the command is deferred (``deferred``) until the car stands still. A withdrawn command (0)
-    leaves the car where it is (a run in progress finishes). Returns DONE, NEED_SETUP, or DECLINED for a step that does not follow
-    on (``step_ok``) or a command that is not finite or negative."""
+    The command ``command.l`` given at t (a target rope length [m], 0 = none) is acted on once
+    (:func:`drive_plan`): from rest, a run to it; in flight, a new stop there if it lies at or beyond the brake
+    point (l_brake) in the direction of travel, else the command is deferred (``deferred``) until the car stands
+    still. A withdrawn command (0) leaves the car where it is (a run in progress finishes). Returns DONE,
+    PLANNED (advanced after it acted on the command: a new run, a park or a re-plan), or DECLINED (nothing
+    changed) for a step that does not follow on (``step_ok``), a command that is not finite or negative, or a run
+    to the command that cannot be constructed."""
     state, inp = f64_1d(tab, D_STATE), f64_1d(tab, D_IN)
     if not step_ok(t, h, state[DS_T]):
         return DECLINED
     command = inp[DI_COMMAND]
     if not (math.isfinite(command) and command >= 0.0):
         return DECLINED
+    result = DONE
     if command != state[DS_HANDLED]:
         if command == 0.0:
             state[DS_HANDLED], state[DS_DEFERRED] = 0.0, 0.0
         elif drive_at_rest(tab, t) or command != state[DS_DEFERRED]:
-            return NEED_SETUP
+            code = drive_plan(tab, t, command)
+            if code == DRIVE_PLANNED:
+                result = PLANNED
+            elif code != DRIVE_DEFERRED:
+                return DECLINED
     state[DS_T] = t + h
     drive_outputs(tab)
-    return DONE
+    return result
 
 
 @cfunc(STEP_SIGNATURE, cache=True)

@@ -71,6 +71,7 @@ static void* sym(const char* name) { void* h = load_real(); return h ? dlsym(h, 
 #define ES_MAX_VARS 256
 #define ES_MAX_VR 8192
 #define ES_DONE 1
+#define ES_PLANNED 5 /* advanced after acting on an input (fastpath.PLANNED): as good as ES_DONE */
 enum { ES_SETTABLE = 1, ES_HAS_LO = 2, ES_LO_OPEN = 4, ES_HAS_HI = 8, ES_HI_OPEN = 16 };
 typedef int32_t (*es_step_fn)(int64_t* table, double t, double h);
 typedef struct { double* ptr; double lo, hi; int flags; } es_var;
@@ -247,7 +248,8 @@ FMI2_Export fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2B
     /* a step past the stop time goes to Python, which refuses it with a message */
     double scale = in->stop > 1.0 ? in->stop : in->stop < -1.0 ? -in->stop : 1.0; /* (no libm in C hosts) */
     int past_stop = in->stop_defined && t + h > in->stop + 1e-9 * scale;
-    if (in->armed && !in->failed && !past_stop && in->step(in->table, t, h) == ES_DONE) {
+    int rc = in->armed && !in->failed && !past_stop ? in->step(in->table, t, h) : 0;
+    if (rc == ES_DONE || rc == ES_PLANNED) {
         *in->time = t + h;
         return fmi2OK;
     }
