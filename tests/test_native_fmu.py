@@ -470,7 +470,7 @@ def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
         b.set({"T1": 40.0})
 
     _refused(native_dir, building, retune_out_of_range, r"T1 = 40 s is outside its range \[0.2, 30\] s")
-    _refused(native_dir, drive, lambda d: d.set({"v_max": 3.0}), "v_max = 3: this native FMU was built for v_max = 5")
+    _refused(native_dir, drive, lambda d: d.set({"v_max": 30.0}), r"v_max = 30 m/s is outside its range \(0, 20\] m/s")
 
 
 _BUILDING_SETS = {500: {"T1": 2.2, "A_roof": 0.3}, 1200: {"t_start": 15.0, "zeta": 0.1},

@@ -4,7 +4,8 @@
  * MODEL_GUID, MODEL_<NAME>, the table entry indices (ES_*) and the VARIABLES table (value reference, type,
  * causality, flags, table entry and index or -1, start, range, name, unit), and linked with the object of the
  * kernels, which exports es_step_<FMU>, es_start_<FMU> (and es_rule_ElevatorRopeCarRail):
- *   int f(int64_t *table, double, double)   -> DONE (1), DECLINED (2), NEED_SETUP (3), DIVERGED (4), -1 raised.
+ *   int f(int64_t *table, double, double)   -> DONE (1), DECLINED (2), NEED_SETUP (3), DIVERGED (4), PLANNED (5),
+ *                                              -1 raised (the drive's start: DONE or the code of what it refused).
  * No physics here: the wrapper loads the frozen arrays of resources/native.bin (size and FNV-1a hash checked),
  * builds the kernels' table of (address, n0, n1) entries over them, keeps the variables, checks ranges,
  * saves and restores the state, and puts every refusal into a logged message with fmi2Error.
@@ -145,6 +146,57 @@ static const char *num(double x)
         if (whole > digits) digits = whole;
     }
     snprintf(b, 32, "%.*g", digits, x);
+    return b;
+}
+
+/* x as Python's repr(float) writes it (the library's messages): the fewest digits that read back as x, in
+ * positional notation for 1e-4 <= |x| < 1e16 (with ".0" when whole), else as 1.5e-05, 1e+16; 8 rotating buffers */
+__attribute__((unused)) static const char *pyfloat(double x)
+{
+    static char buffers[8][40];
+    static int next = 0;
+    char *b = buffers[next++ & 7];
+    if (isnan(x)) return "nan";
+    if (isinf(x)) return x > 0 ? "inf" : "-inf";
+    if (x == 0.0) return signbit(x) ? "-0.0" : "0.0";
+    char e[40];
+    int p = 1;
+    for (; p < 17; ++p) {
+        snprintf(e, sizeof e, "%.*e", p - 1, x);
+        if (strtod(e, NULL) == x) break;
+    }
+    snprintf(e, sizeof e, "%.*e", p - 1, x);
+    char digits[24];
+    int nd = 0, i = x < 0 ? 1 : 0;
+    for (; e[i] && e[i] != 'e'; ++i)
+        if (e[i] != '.') digits[nd++] = e[i];
+    int exponent = 0, negative = e[i + 1] == '-';
+    for (int k = i + 2; e[k]; ++k) exponent = 10 * exponent + (e[k] - '0');
+    if (negative) exponent = -exponent;
+    while (nd > 1 && digits[nd - 1] == '0') --nd;
+    digits[nd] = 0;
+    char *o = b;
+    if (x < 0) *o++ = '-';
+    if (exponent >= -4 && exponent < 16) {
+        if (exponent < 0) {
+            *o++ = '0'; *o++ = '.';
+            for (int k = 0; k < -exponent - 1; ++k) *o++ = '0';
+            for (int k = 0; k < nd; ++k) *o++ = digits[k];
+        } else {
+            for (int k = 0; k <= exponent; ++k) *o++ = k < nd ? digits[k] : '0';
+            *o++ = '.';
+            if (nd > exponent + 1) for (int k = exponent + 1; k < nd; ++k) *o++ = digits[k];
+            else *o++ = '0';
+        }
+        *o = 0;
+    } else {
+        *o++ = digits[0];
+        if (nd > 1) { *o++ = '.'; for (int k = 1; k < nd; ++k) *o++ = digits[k]; }
+        int a = exponent < 0 ? -exponent : exponent; /* < 400 */
+        *o++ = 'e'; *o++ = exponent < 0 ? '-' : '+';
+        if (a >= 100) *o++ = (char)('0' + a / 100);
+        *o++ = (char)('0' + a / 10 % 10); *o++ = (char)('0' + a % 10); *o = 0;
+    }
     return b;
 }
 
@@ -549,29 +601,60 @@ static fmi2Status model_step(es_instance *c, double t, double h)
 #endif
 
 #ifdef MODEL_ELEVATORDRIVE
+/* DriveComponent's setup and step, compiled: the run's parameters are bound to the table's run entry
+ * (native.DRIVE_RUN), its start (kernels.drive_configure) constructs the profile (profile.profile_fill) and
+ * reports the stage times it solved after them (native.DRIVE_REPORT); the step acts on command.l itself
+ * (kernels.drive_plan). The messages are the pythonfmu FMU's, as its initialisation and step log them. */
+static fmi2Status drive_refused(es_instance *c, int code, const double *p)
+{
+    const char *what = "initialisation: ProfileError: ";
+    double direction = p[ES_DR_DIRECTION], l_total = p[ES_DR_L_TOTAL], t_total = p[ES_DR_T_TOTAL];
+    double v_max = p[ES_DR_V_MAX], a_max = p[ES_DR_A_MAX];
+    switch (code) {
+    case ES_PE_DIRECTION: return fail(c, "initialisation: ValueError: direction = %g must be 1 (up) or -1 (down)", direction);
+    case ES_PE_T_START: return fail(c, "%st_start = %s must be >= 0", what, pyfloat(p[ES_DR_T_START]));
+    case ES_PE_L_TOTAL: return fail(c, "%sl_total = %s must be a finite number > 0", what, pyfloat(l_total));
+    case ES_PE_T_TOTAL: return fail(c, "%st_total = %s must be a finite number > 0", what, pyfloat(t_total));
+    case ES_PE_V_MAX: return fail(c, "%sv_max = %s must be a finite number > 0", what, pyfloat(v_max));
+    case ES_PE_A_MAX: return fail(c, "%sa_max = %s must be a finite number > 0", what, pyfloat(a_max));
+    case ES_PE_A_MAX_LIMIT: return fail(c, "%sa_max = %s m/s2 exceeds the allowed %s m/s2 (MODEL.md \u00a78)", what, pyfloat(a_max), pyfloat(ES_A_MAX_LIMIT));
+    case ES_PE_T_J: case ES_PE_T_A: case ES_PE_T_V: {
+        int k = code == ES_PE_T_J ? 0 : code == ES_PE_T_A ? 1 : 2;
+        static const char *names[3] = {"t_j", "t_a", "t_v"};
+        return fail(c, "%sl_total = %s m, t_total = %s s, v_max = %s m/s, a_max = %s m/s2 give a negative stage time %s = %.4g s: no seven-stage profile fits; need l_total/v_max + v_max/a_max <= t_total <= min(l_total/v_max + 2 v_max/a_max, 2 l_total/v_max) = [%.4g, %.4g] s",
+                    what, pyfloat(l_total), pyfloat(t_total), pyfloat(v_max), pyfloat(a_max), names[k], p[ES_DR_T_J + k], p[ES_DR_T_TOTAL_MIN], p[ES_DR_T_TOTAL_MAX]);
+    }
+    case ES_DE_ROPE_LENGTH: {
+        double l_start = p[ES_DR_L_START], l_end = p[ES_DR_PARKED] != 0.0 ? l_start : l_start - direction * l_total;
+        return fail(c, "initialisation: ParameterError: l_start = %g m with l_total = %g m (%s) runs from a rope length of %g m to %g m: it must stay > 0", l_start, l_total, direction == 1.0 ? "up" : "down", l_start, l_end);
+    }
+    case ES_DE_V_MAX: return fail(c, "initialisation: ParameterError: v_max = %s must lie in (0, %g]", pyfloat(v_max), ES_V_MAX_LIMIT);
+    case ES_DE_A_MAX: return fail(c, "initialisation: ParameterError: a_max = %s must lie in (0, %g]", pyfloat(a_max), ES_A_MAX_LIMIT);
+    default: return fail(c, "initialisation: the drive's start failed (code %d)", code);
+    }
+}
+
 static fmi2Status model_start(es_instance *c)
 {
-    double *cfg = entry_f64(c, ES_D_CFG), *state = entry_f64(c, ES_D_STATE), *profile = entry_f64(c, ES_D_PROFILE);
-    int64_t n_run, n_table = entry_n0(c, ES_D_PROFILE);
-    double *run = extra(c, "run.profile", &n_run, NULL);
-    if (!run || n_run != n_table) return fail(c, "the frozen model has no run profile of the table's size");
-    int parked = value_of(c, "parked") != 0.0;
-    cfg[ES_DC_PARKED] = parked ? 1.0 : 0.0;
-    cfg[ES_DC_L_PARKED] = parked ? value_of(c, "l_start") : 0.0;
-    if (parked) memset(profile, 0, (size_t)n_table * 8);
-    else memcpy(profile, run, (size_t)n_table * 8);
-    state[ES_DS_T] = c->time;
-    XCAT(es_start_, MODEL_IDENTIFIER)(c->table, 0.0, 0.0);
-    return fmi2OK;
+    double *p = entry_f64(c, ES_D_RUN);
+    if (entry_n0(c, ES_D_RUN) != ES_DR_T_TOTAL_MAX + 1) return fail(c, "the frozen model's run entry does not match this binary");
+    if (p[ES_DR_DIRECTION] != 1.0 && p[ES_DR_DIRECTION] != -1.0) return drive_refused(c, ES_PE_DIRECTION, p);
+    int r = es_start_ElevatorDrive(c->table, c->time, 0.0);
+    return r == DONE ? fmi2OK : drive_refused(c, r, p);
 }
 
 static fmi2Status model_step(es_instance *c, double t, double h)
 {
-    double *state = entry_f64(c, ES_D_STATE);
+    double *state = entry_f64(c, ES_D_STATE), command = entry_f64(c, ES_D_IN)[ES_DI_COMMAND];
     if (!step_follows(t, h, state[ES_DS_T])) return refuse_step(c, t, h, state[ES_DS_T]);
-    if (es_step_ElevatorDrive(c->table, t, h) != DONE) return refuse_step(c, t, h, state[ES_DS_T]);
-    c->time = state[ES_DS_T];
-    return fmi2OK;
+    int r = es_step_ElevatorDrive(c->table, t, h);
+    if (r == DONE || r == ES_PLANNED) { c->time = state[ES_DS_T]; return fmi2OK; }
+    if (r == -1) return fail(c, "step at t = %.9g s (h = %g s): the drive's compiled step stopped part way (a division by zero)", t, h);
+    if (!(isfinite(command) && command >= 0.0))
+        return fail(c, "step at t = %.9g s (h = %g s): InputError: command.l = %s m must be a rope length > 0, or 0 for no command", t, h, pyfloat(command));
+    if (r == DECLINED && t < 0.0) /* a run from rest starts at t: the profile takes t_start >= 0 only */
+        return fail(c, "step at t = %.9g s (h = %g s): ProfileError: t_start = %s must be >= 0", t, h, pyfloat(t));
+    return fail(c, "step at t = %.9g s (h = %g s): the drive could not construct a run to command.l = %s m", t, h, pyfloat(command));
 }
 #endif
 

@@ -40,7 +40,7 @@ import numpy as np
 __all__ = ["NATIVE_CPU", "NATIVE_FMUS", "RECORD_FILE_VARIABLES", "build_native", "frozen_parameters", "undefined_symbols",
            "ALLOWED_UNDEFINED", "read_resources", "RESOURCE_FILE", "MAX_SPAN_CELLS", "PLATFORMS",
            "available_platforms", "dll_imports", "dll_exports", "ALLOWED_WIN64_IMPORTS", "WIN64_TESTED",
-           "BUILDING_TUNE"]
+           "BUILDING_TUNE", "DRIVE_RUN", "DRIVE_REPORT"]
 
 NATIVE_CPU = "x86-64-v3"
 """The CPU target of the native binaries (and of numba's IR for them): x86-64 with AVX2 and FMA."""
@@ -80,6 +80,7 @@ def _write_ir(folder: str) -> None:
     ``<FMU>.<entry>.ll`` and ``<FMU>.<entry>.inner`` (the name of numba's inner function)."""
     from numba import carray, cfunc
 
+    from ..profile import PROFILE_OK, run_time_range, stage_times_code
     from . import kernels as k
     from .fastpath import DONE, STEP_SIGNATURE
 
@@ -114,9 +115,15 @@ def _write_ir(folder: str) -> None:
                             k.f64_1d(t, k.B_OUT), p[1], p[2], p[3], p[4], p[5], p[6])
         return DONE
 
-    def drive_start(tab, _a, _b):
-        k.drive_outputs(carray(tab, (3 * k.D_ENTRIES,)))
-        return DONE
+    # the drive's table has one entry more too: its parameters (DRIVE_RUN), then what a refusal reports
+    def drive_start(tab, t0, _):  # DriveComponent's setup (kernels.drive_configure) at t0
+        t = carray(tab, (3 * (k.D_ENTRIES + 1),))
+        p = k.f64_1d(t, k.D_ENTRIES)
+        n = len(DRIVE_RUN)
+        code = k.drive_configure(t, p[0] != 0.0, p[1], p[2], p[3], p[4], p[5], -p[6], p[7], t0)  # direction 1: up
+        _, p[n], p[n + 1], p[n + 2] = stage_times_code(p[2], p[3], p[4], p[5])
+        p[n + 3], p[n + 4] = run_time_range(p[2], p[4], p[5])
+        return DONE if code == PROFILE_OK else code
 
     elevator_start, elevator_rule, building_start, building_setup, building_retune, drive_start = (
         cfunc(STEP_SIGNATURE)(f) for f in (elevator_start, elevator_rule, building_start, building_setup,
@@ -273,9 +280,11 @@ def _elevator_arrays(params, drive_ends: list[float]):
     return arrays, {"landings": len(starts), "stability keys": len(table)}
 
 
-def _drive_arrays(params):
-    """The drive's frozen arrays: its table (parked), and the run's profile table (up-5's run from the bottom
-    landing of ``params``)."""
+def _drive_arrays(params, slave):
+    """The drive's arrays: its table (as the native start sets it up), and one more entry, ``run``: the run's
+    parameters (DRIVE_RUN, the FMU's start values, bound to its variables) and what a refused start reports
+    (DRIVE_REPORT). Also the default run's ends (up-5's run from the bottom landing of ``params``), at which the
+    native elevator can start."""
     from ..experiments import ExperimentSettings
     from . import kernels
     from .components import DriveComponent
@@ -286,11 +295,16 @@ def _drive_arrays(params):
                             parked=True)
     moving = DriveComponent(l_start, run.l_total, run.t_total, run.v_max, run.a_max, run.direction, run.t_rest)
     arrays = [(name, _MUTABLE, a) for name, a in zip(kernels.DRIVE_ARRAYS, parked._arrays._arrays)]
-    arrays.append(("run.profile", _EXTRA, moving.profile_table.copy()))
-    frozen = {"l_start": l_start, "l_total": run.l_total, "t_total": run.t_total, "v_max": run.v_max,
-              "a_max": run.a_max, "direction": 1 if run.direction == "up" else -1, "t_start": run.t_rest}
-    ends = [moving.profile.l_start, moving.profile.l_end]
-    return arrays, frozen, ends
+    values = np.array([float(slave.values[n]) for n in DRIVE_RUN] + [0.0] * len(DRIVE_REPORT))
+    arrays.append(("run", _MUTABLE, values))
+    return arrays, [moving.profile.l_start, moving.profile.l_end]
+
+
+DRIVE_RUN = ("parked", "l_start", "l_total", "t_total", "v_max", "a_max", "direction", "t_start")
+"""The native ElevatorDrive's parameters, bound to one more entry of its table (read by its start)."""
+DRIVE_REPORT = ("t_j", "t_a", "t_v", "t_total_min", "t_total_max")
+"""After DRIVE_RUN in that entry: the stage times [s] the start solved and the run times [s] that fit
+(:func:`elevator_sway.profile.run_time_range`), for the wrapper's message when it refuses the run."""
 
 
 BUILDING_TUNE = ("excitation", "T1", "A_roof", "t_start", "zeta", "participation", "modal_mass")
@@ -590,10 +604,11 @@ def check_binary(platform: str, path: Path) -> None:
 
 
 def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = NATIVE_CPU,
-                 log=print, ir_folder: Path | None = None, platforms=None) -> list[Path]:
-    """Build the three native FMUs into ``out`` for the parameters ``settings`` ({name: text}, applied to the
-    defaults), with a binary for each of ``platforms`` (default :func:`available_platforms`: linux64, and win64
-    when the mingw-w64 cross compiler is installed); returns their paths. Raises ParameterError or ValueError
+                 log=print, ir_folder: Path | None = None, platforms=None, fmus=NATIVE_FMUS) -> list[Path]:
+    """Build the native FMUs ``fmus`` (default all three) into ``out`` for the parameters ``settings`` ({name:
+    text}, applied to the defaults), with a binary for each of ``platforms`` (default :func:`available_platforms`:
+    linux64, and win64 when the mingw-w64 cross compiler is installed); returns their paths. Raises ParameterError
+    or ValueError
     (the library's message) for settings the setup refuses, RuntimeError when a compiler step fails or a binary
     needs more than the C library (:func:`check_binary`)."""
     if shutil.which("gcc") is None:
@@ -612,9 +627,15 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
     paths = []
     with tempfile.TemporaryDirectory(prefix="es-native-") as tmp:
         folder = Path(tmp)
-        drive_arrays, drive_frozen, ends = _drive_arrays(params)
-        elevator_arrays, info = _elevator_arrays(params, ends)
-        log(f"froze the setup: {info['landings']} parked starts, {info['stability keys']} stability bounds")
+        drive_cls, drive_slave = _slave("ElevatorDrive")
+        drive_slave.values["l_start"] = params.rope_length_at_landing(1)  # (the build's bottom landing)
+        drive_arrays, ends = _drive_arrays(params, drive_slave)
+        unknown = [n for n in fmus if n not in NATIVE_FMUS]
+        if unknown:
+            raise ValueError(f"no native FMU {', '.join(unknown)} (the native FMUs: {', '.join(NATIVE_FMUS)})")
+        if "ElevatorRopeCarRail" in fmus:
+            elevator_arrays, info = _elevator_arrays(params, ends)
+            log(f"froze the setup: {info['landings']} parked starts, {info['stability keys']} stability bounds")
         if ir_folder is not None and (ir_folder / "ElevatorDrive.es_start.ll").exists():
             for f in ir_folder.glob("*.*"):
                 if f.suffix in (".ll", ".inner"):
@@ -627,7 +648,7 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 for f in list(folder.glob("*.ll")) + list(folder.glob("*.inner")):
                     shutil.copy(f, ir_folder / f.name)
         changed = {k: v for k, v in params.as_dict().items() if v != getattr(frozen_parameters(), k)}
-        for name in NATIVE_FMUS:
+        for name in fmus:
             if name == "ElevatorRopeCarRail":
                 cls, slave = _slave(name)
                 frozen = params.as_dict()
@@ -677,22 +698,28 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                              "ES_BI_WIND": kernels.BI_WIND,
                              "ES_MAX_GROUND_ACCELERATION": _c_double(MAX_GROUND_ACCELERATION)}
             else:
-                cls, slave = _slave(name)
+                cls, slave = drive_cls, drive_slave
+                from ..profile import A_MAX_LIMIT, PE_FIRST, PROFILE_ERRORS
                 from . import kernels
-                for k, v in drive_frozen.items():
-                    slave.values[k] = type(slave.values[k])(v)
                 bound = {n: (kernels.D_OUT, j) for j, n in enumerate(kernels.DRIVE_OUT)}
+                bound["command.l"] = (kernels.D_IN, kernels.DI_COMMAND)
+                bound.update({n: (kernels.D_ENTRIES, i) for i, n in enumerate(DRIVE_RUN)})
                 arrays = drive_arrays
-                frozen = dict(drive_frozen)
-                settable = {"parked"}
-                note = ("Native build (no Python): the run is frozen (" + ", ".join(f"{k} = {v!r}" for k, v in
-                                                                                 drive_frozen.items())
-                        + "); parked (true: the car stands at l_start) is set before initialisation; the "
-                        "sway-control input command.l is not acted on in this build (planning a run needs "
-                        f"Python); compiled for {cpu}")
-                constants = {"ES_D_CFG": kernels.D_CFG, "ES_D_PROFILE": kernels.D_PROFILE,
-                             "ES_D_STATE": kernels.D_STATE, "ES_D_OUT": kernels.D_OUT, "ES_DS_T": kernels.DS_T,
-                             "ES_DC_PARKED": kernels.DC_PARKED, "ES_DC_L_PARKED": kernels.DC_L_PARKED}
+                frozen = {}
+                settable = set(DRIVE_RUN)
+                note = ("Native build (no Python): nothing of the drive is frozen; its run (l_start, l_total, "
+                        "t_total, v_max, a_max, direction, t_start, parked) is set before initialisation and "
+                        "constructed by the library's compiled profile; the sway-control input command.l plans "
+                        "runs as in the pythonfmu FMU; the native elevator starts only at the rope lengths its "
+                        f"build froze (the landings and the default run's ends); compiled for {cpu}")
+                errors = {f"ES_PE_{n.upper()}": PE_FIRST + i for i, n in enumerate(PROFILE_ERRORS)}
+                errors.update({f"ES_DE_{n.upper()}": kernels.DE_FIRST + i for i, n in enumerate(kernels.DRIVE_ERRORS)})
+                constants = {"ES_D_STATE": kernels.D_STATE, "ES_D_IN": kernels.D_IN, "ES_D_RUN": kernels.D_ENTRIES,
+                             "ES_DS_T": kernels.DS_T, "ES_DI_COMMAND": kernels.DI_COMMAND,
+                             "ES_N_RUN": len(DRIVE_RUN), "ES_PLANNED": kernels.PLANNED,
+                             "ES_A_MAX_LIMIT": _c_double(A_MAX_LIMIT), "ES_V_MAX_LIMIT": _c_double(kernels.V_MAX_LIMIT),
+                             **errors}
+                constants.update({f"ES_DR_{n.upper()}": i for i, n in enumerate(DRIVE_RUN + DRIVE_REPORT)})
             identity = json.dumps([name, params.as_dict(), cpu], sort_keys=True)
             guid = str(uuid.uuid5(uuid.NAMESPACE_URL, f"elevator-sway-native/{identity}"))
             variables = _variables(name, slave, frozen, settable, bound)
