@@ -281,6 +281,14 @@ def dt_sequence(name: str, dts=(0.0, 2e-4, 1e-4, 5e-5), modes=(138, 276)) -> lis
     return rows
 
 
+def map_experiments(fn, names: list[str], jobs: int) -> list:
+    """``[fn(name) for name in names]``, in ``jobs`` parallel processes when jobs > 1."""
+    if jobs == 1:
+        return [fn(n) for n in names]
+    with ProcessPoolExecutor(min(jobs, len(names))) as pool:
+        return list(pool.map(fn, names))
+
+
 def main(argv: list[str] | None = None) -> int:
     from elevator_sway.experiments import EXPERIMENTS, experiment_names
 
@@ -298,14 +306,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--candidates", action="store_true",
                     help="instead: how well the other measures tried (rope RMS, roller-only, MAD, q95) converge")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs = {args.jobs} must be >= 1")
     if args.candidates:
         start = time.perf_counter()
-        names = args.only or experiment_names()
-        if args.jobs == 1:
-            rows = [_study_candidates(n) for n in names]
-        else:
-            with ProcessPoolExecutor(min(args.jobs, len(names))) as pool:
-                rows = list(pool.map(_study_candidates, names))
+        rows = map_experiments(_study_candidates, args.only or experiment_names(), args.jobs)
         print_candidates(rows)
         print(f"\n{len(rows)} experiments in {time.perf_counter() - start:.1f} s wall")
         return 0
@@ -325,8 +330,6 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [n for n in names if n not in experiment_names()]
     if unknown:
         ap.error(f"unknown experiment(s) {unknown}; known: {', '.join(experiment_names())}")
-    if args.jobs < 1:
-        ap.error(f"--jobs = {args.jobs} must be >= 1")
     import functools
 
     from elevator_sway.parameters import ParameterError, Parameters
@@ -346,11 +349,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--set: {exc}")
     run = functools.partial(study, params=base_params) if changes else study
     start = time.perf_counter()
-    if args.jobs == 1:
-        rows = [run(n) for n in names]
-    else:
-        with ProcessPoolExecutor(min(args.jobs, len(names))) as pool:
-            rows = list(pool.map(run, names))
+    rows = map_experiments(run, names, args.jobs)
     wall = time.perf_counter() - start
     if args.json:
         import json
