@@ -332,21 +332,16 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"unknown experiment(s) {unknown}; known: {', '.join(experiment_names())}")
     import functools
 
+    from elevator_sway.cli import parse_sets
     from elevator_sway.parameters import ParameterError, Parameters
 
-    changes = {}
-    for item in args.set:
-        key, sep, text = item.partition("=")
-        if not sep or key not in Parameters.names():
-            ap.error(f"--set {item!r}: expected NAME=VALUE with NAME a parameter")
-        try:
-            changes[key] = Parameters.parse_value(key, text)
-        except (ParameterError, ValueError) as exc:
-            ap.error(f"--set {item!r}: {exc}")
     try:
+        changes, settings = parse_sets(args.set)
+        if settings:
+            raise ParameterError(f"--set {', '.join(settings)}: a scenario setting; the study varies parameters only")
         base_params = Parameters(**changes)
     except ParameterError as exc:
-        ap.error(f"--set: {exc}")
+        ap.error(str(exc))
     run = functools.partial(study, params=base_params) if changes else study
     start = time.perf_counter()
     rows = map_experiments(run, names, args.jobs)
