@@ -563,6 +563,21 @@ def _bar(name: str, total: int, progress: bool | None):
                 disable=progress is None and not _stderr_is_tty())
 
 
+def _advanced(cs: Cosimulation, n_steps: int, every: int, chunk: int, progress: bool | None):
+    """Yield the rows of ``cs.advance(n, every)`` for ``chunk`` steps at a time until step ``n_steps``, with a
+    progress bar (:func:`_bar`)."""
+    bar = _bar(cs.name, n_steps, progress)
+    try:
+        while cs.k < n_steps:
+            n = min(chunk, n_steps - cs.k)
+            yield cs.advance(n, every)
+            if bar is not None:
+                bar.update(n)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = None, *, duration: float | None = None,
                step: float = 0.01, output_interval: float | None = None, fmu_dir: str | Path | None = None,
                progress: bool | None = None, **settings: Any) -> Result:
@@ -600,17 +615,7 @@ def cosimulate(scenario: str = "stationary-bottom", params: Parameters | None = 
     start = _time.perf_counter()
     with Cosimulation(scenario, params, step=step, fmu_dir=fmu_dir, **settings) as cs:
         n_steps, every = _steps(cs.scenario, cs.step, output_interval)
-        bar = _bar(scenario, n_steps, progress)
-        pieces = [cs.initial_row[None, :]]
-        try:
-            while cs.k < n_steps:
-                n = min(1000, n_steps - cs.k)
-                pieces.append(cs.advance(n, every))
-                if bar is not None:
-                    bar.update(n)
-        finally:
-            if bar is not None:
-                bar.close()
+        pieces = [cs.initial_row[None, :], *_advanced(cs, n_steps, every, 1000, progress)]
     return Result(np.vstack(pieces), cs.params, cs.scenario, _time.perf_counter() - start, dt=cs.dt_min,
                   steps=n_steps)
 
@@ -650,24 +655,15 @@ def cosimulate_to_csv(path: str | os.PathLike, scenario: str = "stationary-botto
         kept = [cs.initial_row[None, :]]
         high, low = cs.initial_row.copy(), cs.initial_row.copy()
         written = 1
-        bar = _bar(scenario, n_steps, progress)
-        try:
-            with atomic_csv(path, COLUMNS) as fh:
-                write_rows(fh, cs.initial_row[None, :])
-                while cs.k < n_steps:
-                    n = min(1000 * every, n_steps - cs.k)
-                    rows = cs.advance(n, every)
-                    write_rows(fh, rows)
-                    if rows.size:
-                        np.maximum(high, rows.max(axis=0), out=high)
-                        np.minimum(low, rows.min(axis=0), out=low)
-                        kept.append(rows[(written + np.arange(rows.shape[0])) % stride == 0])
-                    written += rows.shape[0]
-                    if bar is not None:
-                        bar.update(n)
-        finally:
-            if bar is not None:
-                bar.close()
+        with atomic_csv(path, COLUMNS) as fh:
+            write_rows(fh, cs.initial_row[None, :])
+            for rows in _advanced(cs, n_steps, every, 1000 * every, progress):
+                write_rows(fh, rows)
+                if rows.size:
+                    np.maximum(high, rows.max(axis=0), out=high)
+                    np.minimum(low, rows.min(axis=0), out=low)
+                    kept.append(rows[(written + np.arange(rows.shape[0])) % stride == 0])
+                written += rows.shape[0]
     res = Result(np.vstack(kept), cs.params, cs.scenario, _time.perf_counter() - start, dt=cs.dt_min, steps=n_steps)
     res.peaks_all = {name: (float(low[i]), float(high[i])) for i, name in enumerate(COLUMNS)}
     res.rows_written = written
