@@ -468,3 +468,31 @@ def test_native_drive_under_wine_gives_the_linux_rows(native_drive, tmp_path):
         subprocess.run([str(server) if server.exists() else "wineserver", "-k"], env=env, capture_output=True,
                        timeout=60)
     assert np.array_equal(windows, linux)
+
+
+@native
+@pytest.mark.slow
+def test_native_drive_in_the_operated_quake_cosimulation(native_drive, fmu_dir, tmp_path):
+    """The native drive in place of the pythonfmu one in the operated quake co-simulation (the pythonfmu elevator,
+    modal building on the ground record and SwayOperation; fmpy master): the operation's command parks the car
+    at a landing, and every row equals the all-pythonfmu run bit for bit. About 8 s, so under -m slow."""
+    from elevator_sway.fmu.master import Cosimulation
+    from elevator_sway.solver import COLUMNS
+
+    mixed = tmp_path / "fmu"
+    mixed.mkdir()
+    for name in ("ElevatorRopeCarRail", "BuildingSway", "SwayOperation"):
+        shutil.copy(fmu_dir / f"{name}.fmu", mixed)
+    shutil.copy(native_drive, mixed)
+    runs = []
+    for folder in (fmu_dir, mixed):
+        with Cosimulation("quake-down-5-operated", fmu_dir=folder) as c:
+            runs.append(c.advance(6000))  # 60 s
+    assert np.array_equal(runs[0], runs[1])
+    l = runs[1][:, COLUMNS.index("drive.l")]
+    import elevator_sway as es
+
+    run = es.experiment("down-5").drive
+    landings = [Parameters().rope_length_at_landing(k) for k in range(1, Parameters().n_landings + 1)]
+    assert l[0] == pytest.approx(run.l_start)  # down-5's run, ...
+    assert l[-1] < run.l_end - 1.0 and min(abs(l[-1] - x) for x in landings) < 1e-9  # ... parked at a landing before its end
