@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import elevator_sway as es
-from elevator_sway import measures
+from elevator_sway import elementary, measures
 
 SHOES = ("UL", "UR", "LL", "LR")
 CONTRACT_COLUMNS = (["time", "rope.y_mid", "car.y", "car.theta", "car.a_y"] + [f"shoe.F_{s}" for s in SHOES]
@@ -173,8 +173,11 @@ class _MySine:
         self.amplitude, self.w = amplitude, 2 * math.pi / period
 
     def evaluate(self, t):
+        # the built-in SineSway's sine (elevator_sway.elementary): with numpy's, last bits differ and the contacts
+        # amplify them (7e-11 relative over this run), which is not what this test is about
         t = np.asarray(t, dtype=float)
-        return self.amplitude * np.sin(self.w * t), self.amplitude * self.w * np.cos(self.w * t)
+        s, c = elementary.sincos_array((self.w * t).ravel())
+        return self.amplitude * s.reshape(t.shape), self.amplitude * self.w * c.reshape(t.shape)
 
 
 class _MyParked:

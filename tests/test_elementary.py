@@ -1,5 +1,5 @@
 """elevator_sway.elementary: the library's own sin, cos, exp, expm1 against mpmath (independent, 200-bit) and
-against the platform's libm (math.*), special values, symmetry."""
+against the platform's libm (math.*), special values, symmetry, and the sine's range."""
 from __future__ import annotations
 
 import math
@@ -10,6 +10,8 @@ import pytest
 from numba import njit
 
 from elevator_sway import elementary
+from elevator_sway.building import SineSway, SwayError
+from elevator_sway.fmu.components import BuildingComponent
 
 RNG = np.random.default_rng(20261218)
 
@@ -127,3 +129,17 @@ def test_sin_is_odd_and_cos_even_bit_for_bit():
     assert np.array_equal(sm, -s) and np.array_equal(cm, c)
     assert np.array_equal(s, _map(0, x)) and np.array_equal(c, _map(1, x))  # sincos is sin and cos
 
+
+def test_the_sine_building_refuses_a_phase_beyond_the_range():
+    """Beyond TRIG_MAX of phase (t - t_start > 2^23 T1 / 2 pi: 267 000 s at T1 = 0.2 s) SineSway raises,
+    naming the limit, and the BuildingSway component refuses the step; within it both run."""
+    limit = elementary.TRIG_MAX * 0.2 / (2 * math.pi)
+    sway = SineSway(0.1, 0.2)
+    y, _ = sway.evaluate([0.0, limit * 0.999])
+    assert np.isfinite(y).all()
+    with pytest.raises(SwayError, match=r"2 pi \(t - t_start\) / T1 must stay within 8\.38861e\+06 rad"):
+        sway.evaluate([0.0, limit * 1.001])
+    comp = BuildingComponent("sine", T1=0.2, t0=limit - 1.0)
+    comp.step(limit - 1.0, 0.5)
+    with pytest.raises(ValueError, match="was refused"):
+        comp.step(limit - 0.5, 1.0)

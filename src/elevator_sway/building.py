@@ -11,6 +11,8 @@ import math
 import numpy as np
 from numba import njit
 
+from . import elementary
+
 __all__ = ["mode_shape", "SineSway", "TabulatedSway", "ModalSway", "SwayError", "CUBIC_PARTICIPATION",
            "oscillator_propagator", "mode_shape_at", "modal_forcing", "modal_propagate", "modal_acceleration",
            "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION", "check_ground_acceleration"]
@@ -145,8 +147,16 @@ class SineSway:
         w = 2 * math.pi / self.period
         tau = t - self.t_start
         on = tau >= 0
-        return (np.where(on, self.amplitude * np.sin(w * tau), 0.0),
-                np.where(on, self.amplitude * w * np.cos(w * tau), 0.0))
+        phase = w * tau
+        if np.any(on & ~(np.abs(phase) <= elementary.TRIG_MAX)):
+            late = float(np.max(np.where(on, t, -np.inf)))
+            raise SwayError(f"SineSway: t = {late!r} s is beyond the sine's range: 2 pi (t - t_start) / T1 must stay "
+                            f"within {elementary.TRIG_MAX:g} rad (t - t_start <= "
+                            f"{elementary.TRIG_MAX * self.period / (2 * math.pi):.6g} s at T1 = {self.period:g} s)")
+        # the library's own sine (elementary): the FMUs' building computes the same bits on every platform
+        s, c = elementary.sincos_array(phase.ravel())
+        return (np.where(on, self.amplitude * s.reshape(phase.shape), 0.0),
+                np.where(on, self.amplitude * w * c.reshape(phase.shape), 0.0))
 
     def __repr__(self) -> str:
         return f"SineSway(amplitude={self.amplitude}, period={self.period}, t_start={self.t_start})"
@@ -210,13 +220,15 @@ def oscillator_propagator(omega: float, zeta: float, h: float) -> tuple[float, f
     Gamma = A^-1 (Phi - I) (0, 1)."""
     w, z = omega, zeta
     wd = w * math.sqrt(1.0 - z * z)
-    k, e, c, s = z * w / wd, math.exp(-z * w * h), math.cos(wd * h), math.sin(wd * h)
+    # elementary's exp, expm1, sin, cos (not libm's): the same bits in the library and in every FMU binary
+    s, c = elementary.sincos(wd * h)
+    k, e = z * w / wd, elementary.exp(-z * w * h)
     p11, p12 = e * (c + k * s), e * s / wd
     p21, p22 = -e * w * w / wd * s, e * (c - k * s)
     # Gamma = (int_0^h Phi_12, int_0^h Phi_22) = ((1 - Phi_11) / w^2, Phi_12); 1 - Phi_11 from exp - 1 and
     # cos - 1 (expm1, sin^2), not from Phi_11 itself: its first-order terms still cancel, so its relative error
     # grows as h shrinks (5e-13 at h = 1e-5 s, 1e-14 at 1e-3 s and above; checked against expm and mpmath)
-    em1, cm1 = math.expm1(-z * w * h), -2.0 * math.sin(0.5 * wd * h) ** 2
+    em1, cm1 = elementary.expm1(-z * w * h), -2.0 * elementary.sin(0.5 * wd * h) ** 2
     one_minus_p11 = -(cm1 + k * s + em1 * (1.0 + cm1 + k * s))
     return p11, p12, p21, p22, one_minus_p11 / (w * w), p12
 

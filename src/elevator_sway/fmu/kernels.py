@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import carray, cfunc, njit
 
+from .. import elementary
 from ..building import (
     MAX_GROUND_ACCELERATION,
     modal_acceleration,
@@ -330,8 +331,9 @@ def building_outputs(cfg, state, out):
             out[BO_Y], out[BO_V], out[BO_A] = 0.0, 0.0, 0.0
             return
         tau = state[BS_T] - cfg[BC_T_REF]
-        y = cfg[BC_A_ROOF] * math.sin(w * tau)
-        out[BO_Y], out[BO_V], out[BO_A] = y, cfg[BC_A_ROOF] * w * math.cos(w * tau), -w * w * y
+        s, c = elementary.sincos(w * tau)  # SineSway's sine: the same bits in the library and every binary
+        y = cfg[BC_A_ROOF] * s
+        out[BO_Y], out[BO_V], out[BO_A] = y, cfg[BC_A_ROOF] * w * c, -w * w * y
         return
     out[BO_Y], out[BO_V] = state[BS_Q], state[BS_Q_DOT]
     out[BO_A] = modal_acceleration(w, cfg[BC_ZETA], state[BS_Q], state[BS_Q_DOT], state[BS_FORCING])
@@ -438,8 +440,9 @@ def building_set_propagator(cfg, prop, h):
 def building_step(tab, t, h):
     """One communication step of the building from t to t + h [s], ground.a and wind.F held over it.
 
-    Returns DONE, DECLINED (an input not finite or |ground.a| > 100 m/s2), NEED_SETUP (no propagator for this
-    h) or DIVERGED (the oscillator left the floats; the state is kept).
+    Returns DONE, DECLINED (an input not finite or |ground.a| > 100 m/s2, or the sine's phase 2 pi (t + h -
+    t_start) / T1 beyond elementary.TRIG_MAX), NEED_SETUP (no propagator for this h) or DIVERGED (the oscillator
+    left the floats; the state is kept).
     """
     cfg, state, inp, out = f64_1d(tab, B_CFG), f64_1d(tab, B_STATE), f64_1d(tab, B_IN), f64_1d(tab, B_OUT)
     ga, wind = inp[BI_GROUND_A], inp[BI_WIND]
@@ -458,6 +461,8 @@ def building_step(tab, t, h):
         if not (math.isfinite(q0) and math.isfinite(q1)):
             return DIVERGED
         state[BS_Q], state[BS_Q_DOT], state[BS_FORCING] = q0, q1, f
+    elif t + h >= cfg[BC_T_START] and not abs(cfg[BC_OMEGA] * (t + h - cfg[BC_T_REF])) <= elementary.TRIG_MAX:
+        return DECLINED  # the sine's phase beyond elementary's range (SineSway refuses it too)
     state[BS_T] = t + h
     building_outputs(cfg, state, out)
     return DONE
