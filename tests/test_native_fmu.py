@@ -259,15 +259,18 @@ def _wine_against_linux(native_dir, tmp_path, wine, steps: int, parked: bool) ->
 
 
 def test_win64_dlls_under_wine_give_the_linux_numbers(native_dir, tmp_path, wine):
-    """The C master built for Windows runs the win64 DLLs under wine64: up-5's first 3 s equal the Linux
-    binaries' to 1e-9 relative (of each column's peak); bit identity is not asserted (the DLL's sin and cos
-    are mingw-w64's, not glibc's)."""
+    """The C master built for Windows runs the win64 DLLs under wine64: the whole of up-5 (46 s) equals the
+    Linux binaries' run bit for bit, every output and the building's and drive's. The moving car's contacts
+    amplify any last-bit difference of the sway to 1e-5 of a column's peak (test_the_library_amplifies_an_ulp_in_up5):
+    this holds because the building takes elevator_sway.elementary's sin and cos on both platforms, not glibc's
+    or mingw-w64's (with those, the run left 1e-9 at 39 s; docs/native-fmu.md)."""
     (tmp_path / "win64").mkdir()
     (tmp_path / "linux64").mkdir()
-    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 300, parked=False)
-    assert np.array_equal(rows_w[:, 0], rows_l[:, 0])
-    assert _relative(rows_w[:, 1:], rows_l[:, 1:]) <= 1e-9
-    assert np.abs(rows_l[:, 1 + ELEVATOR_OUTPUTS.index("rope.y_mid")]).max() > 0  # the rope swung
+    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 4600, parked=False)
+    assert np.array_equal(rows_w, rows_l)
+    assert np.abs(rows_l[:, 1 + ELEVATOR_OUTPUTS.index("rope.y_mid")]).max() > 0.1  # the rope swung
+    assert np.abs(rows_l[:, 1 + len(ELEVATOR_OUTPUTS) + 1]).max() > 0  # the building swayed (v_roof)
+    assert np.abs(rows_l[:, 1 + ELEVATOR_OUTPUTS.index("plate.P_LL")]).max() > 0  # the plates were hit
 
 
 def _binary_and_uri(native_dir: Path, tmp_path: Path, name: str, platform: str) -> str:
@@ -302,8 +305,8 @@ def _building_host(native_dir: Path, tmp_path: Path, platform: str, wine=None) -
 def test_win64_modal_building_tuned_mid_run_under_wine(native_dir, fmu_dir, tmp_path, wine):
     """The modal BuildingSway with its tunable parameters set between communication points and the step halved
     (tests/native_building_host.c, exact inputs): the Linux C master equals the pythonfmu FMU through fmpy bit
-    for bit, and the win64 DLL under wine64 equals the Linux binary to 1e-9 relative (its exp, expm1, sin, cos
-    are mingw-w64's)."""
+    for bit, and the win64 DLL under wine64 equals the Linux binary bit for bit (exp, expm1, sin, cos are
+    elevator_sway.elementary's in both)."""
     (tmp_path / "win64").mkdir()
     (tmp_path / "linux64").mkdir()
     linux = _building_host(native_dir, tmp_path / "linux64", "linux64")
@@ -325,7 +328,7 @@ def test_win64_modal_building_tuned_mid_run_under_wine(native_dir, fmu_dir, tmp_
         inst.free()
     assert np.array_equal(linux[:, 1:], np.array(rows))
     assert np.abs(linux[:, 1]).max() > 1e-3  # the roof moved
-    assert _relative(windows, linux) <= 1e-9
+    assert np.array_equal(windows, linux)
 
 
 @pytest.mark.slow
@@ -333,7 +336,7 @@ def test_win64_under_wine_stationary_bottom_over_the_whole_run(native_dir, tmp_p
     (tmp_path / "win64").mkdir()
     (tmp_path / "linux64").mkdir()
     rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 12000, parked=True)
-    assert _relative(rows_w[:, 1:], rows_l[:, 1:]) <= 1e-9
+    assert np.array_equal(rows_w, rows_l)  # the whole run, bit for bit
     with Cosimulation("stationary-bottom", fmu_dir=native_dir) as c:  # the C master is the fmpy master
         ref = c.advance(12000)
     assert np.array_equal(rows_l[:, 1:1 + len(ELEVATOR_OUTPUTS)],
@@ -341,27 +344,10 @@ def test_win64_under_wine_stationary_bottom_over_the_whole_run(native_dir, tmp_p
 
 
 @pytest.mark.slow
-def test_win64_under_wine_up5_over_the_whole_run(native_dir, tmp_path, wine):
-    """up-5 (46 s): the building's outputs differ by at most an ulp (mingw-w64's x87 sin and cos against
-    glibc's, near the zero crossings); the elevator agrees to 1e-9 relative over the first 30 s (measured: to
-    1e-12 up to 31.7 s, 1e-9 up to 39.3 s); then the moving car's shoe and plate contacts amplify that ulp, as
-    they amplify any: the library's own up-5 with A_roof one ulp larger differs by 1.6e-5 relative
-    (docs/native-fmu.md). The peaks of every output agree to 1e-4 (measured: 3.5e-6)."""
-    (tmp_path / "win64").mkdir()
-    (tmp_path / "linux64").mkdir()
-    rows_w, rows_l = _wine_against_linux(native_dir, tmp_path, wine, 4600, parked=False)
-    n = 1 + len(ELEVATOR_OUTPUTS)
-    assert _relative(rows_w[:, n:n + 2], rows_l[:, n:n + 2]) <= 4.5e-16  # building.y_roof, v_roof: an ulp
-    assert np.array_equal(rows_w[:, n + 2:], rows_l[:, n + 2:])  # the drive: no libm, bit-identical
-    assert _relative(rows_w[:3000, 1:n], rows_l[:3000, 1:n]) <= 1e-9
-    peaks_w, peaks_l = np.abs(rows_w[:, 1:n]).max(axis=0), np.abs(rows_l[:, 1:n]).max(axis=0)
-    assert (np.abs(peaks_w - peaks_l) <= 1e-4 * np.maximum(peaks_l, 1e-300)).all()
-
-
-@pytest.mark.slow
-def test_the_library_amplifies_an_ulp_in_up5_as_the_win64_run_does():
-    """Why the win64 up-5 run is compared to 1e-9 over 30 s only: the library itself, with A_roof one ulp larger,
-    leaves 1e-9 relative (measured: 1.6e-5 of a column's peak), while the parked run stays within it."""
+def test_the_library_amplifies_an_ulp_in_up5():
+    """Why the building's sin and cos must give the same bits on every platform (elevator_sway.elementary): the
+    library itself, with A_roof one ulp larger, leaves 1e-9 relative in up-5 (measured: 1.6e-5 of a column's
+    peak), while the parked run stays within it."""
     from elevator_sway.simulate import simulate
 
     p0 = Parameters()
@@ -520,7 +506,7 @@ def _building_run(fmu: Path, excitation: int, checkpoint: bool = False) -> np.nd
 def test_building_tuned_mid_run_equals_the_pythonfmu_fmu(native_dir, fmu_dir, excitation):
     """The native BuildingSway, sine (1) or fundamental mode under ground.a and wind.F (2), with its tunable
     parameters changed between communication points, equals the pythonfmu FMU bit for bit (the building's
-    kernels use no fastmath: the same IEEE operations and glibc's sin, cos, exp, expm1 in both), also after a
+    kernels use no fastmath: the same IEEE operations and elementary's sin, cos, exp, expm1 in both), also after a
     serialised FMU state taken with a change pending is restored."""
     path = native_dir / "BuildingSway.fmu"
     native = _building_run(path, excitation)

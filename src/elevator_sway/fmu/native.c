@@ -70,12 +70,6 @@ int es_retune_BuildingSway(int64_t *table, double unused_a, double unused_b); /*
  * destructor call is never reached; defined here so that the binary needs no numba runtime. */
 ES_HIDDEN void NRT_MemInfo_call_dtor(void *meminfo) { (void)meminfo; abort(); }
 
-#ifdef _WIN32
-/* The building's kernel calls sincos (LLVM joins sin and cos of one argument), which the Windows C runtime
- * lacks: the two calls it stands for. */
-void sincos(double x, double *s, double *c) { *s = sin(x); *c = cos(x); }
-#endif
-
 /* ---- the frozen arrays ---------------------------------------------------------------------------------- */
 typedef struct {
     char name[32];

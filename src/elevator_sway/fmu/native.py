@@ -57,8 +57,9 @@ ALLOWED_UNDEFINED = frozenset({
     "__memcpy_chk", "__memset_chk", "__snprintf_chk", "__vsnprintf_chk", "__strncpy_chk", "stat",
     "fgetc", "strdup", "strncmp", "strchr", "strtod", "abort",
     "_ITM_registerTMCloneTable", "_ITM_deregisterTMCloneTable", "__gmon_start__",
-    # libm
-    "sin", "cos", "sincos", "exp", "log", "log10", "sqrt", "floor", "ceil", "pow", "expm1", "fmod", "fmax", "fmin",
+    # libm; not sin, cos, sincos, exp, expm1: the physics takes elevator_sway.elementary's, the same bits on every
+    # platform (libm's differ in the last bit between glibc and mingw-w64)
+    "log", "log10", "sqrt", "floor", "ceil", "pow", "fmod", "fmax", "fmin",
 })
 """Symbols a native binary may leave undefined (libc and libm); weak glibc bookkeeping symbols included."""
 
@@ -514,11 +515,9 @@ PLATFORMS = {
     # FMI platform: (LLVM triple, C compiler, binary suffix, compiler flags)
     "linux64": ("x86_64-unknown-linux-gnu", "gcc", ".so", ["-fPIC", "-fvisibility=hidden"]),
     "win64": ("x86_64-pc-windows-gnu", "x86_64-w64-mingw32-gcc", ".dll",
-              # mingw's own printf family (C99 formatting, as glibc: the messages read the same); sin and cos
-              # not joined into sincos (native.c's sincos shim would call itself); libgcc (the stack probe
-              # ___chkstk_ms) linked in; stripped; no time stamp (the same DLL from the same sources)
-              ["-D__USE_MINGW_ANSI_STDIO=1", "-fno-builtin-sin", "-fno-builtin-cos", "-static-libgcc", "-s",
-               "-Wl,--no-insert-timestamp"]),
+              # mingw's own printf family (C99 formatting, as glibc: the messages read the same); libgcc (the
+              # stack probe ___chkstk_ms) linked in; stripped; no time stamp (the same DLL from the same sources)
+              ["-D__USE_MINGW_ANSI_STDIO=1", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp"]),
 }
 """The platforms a native FMU can carry: linux64 always, win64 when the mingw-w64 cross compiler is installed
 (``apt-get install gcc-mingw-w64-x86-64``); the win64 DLL is tested under Wine (wine64), not on Windows."""
