@@ -43,20 +43,25 @@ def _arguments(name: str) -> np.ndarray:
     """A few hundred arguments over the ranges the library uses and well beyond (seeded)."""
     if name in ("sin", "cos"):
         ks = np.concatenate([np.arange(1, 40), RNG.integers(40, 5_000_000, 60)])
-        return np.concatenate([RNG.uniform(-7, 7, 100), RNG.uniform(-1e5, 1e5, 100),
+        short = RNG.uniform(-2.0**-5, 2.0**-5, 60)  # the short series, its ends included
+        short[:4] = [2.0**-5, -2.0**-5, np.nextafter(2.0**-5, 1.0), np.nextafter(-2.0**-5, -1.0)]
+        return np.concatenate([short, RNG.uniform(-7, 7, 100), RNG.uniform(-1e5, 1e5, 100),
                                RNG.uniform(-elementary.TRIG_MAX, elementary.TRIG_MAX, 60),
                                10.0 ** RNG.uniform(-12, 0, 40), _near_multiples_of_half_pi(ks)])
+    short = RNG.uniform(-2.0**-7, 2.0**-7, 60)  # exp, expm1: the short series (no reduction), its ends included
+    short[:4] = [2.0**-7, -2.0**-7, np.nextafter(2.0**-7, 1.0), np.nextafter(-2.0**-7, -1.0)]
     if name == "exp":
-        return np.concatenate([RNG.uniform(-745.0, 709.7, 150), RNG.uniform(-1, 1, 100),
+        return np.concatenate([short, RNG.uniform(-745.0, 709.7, 150), RNG.uniform(-1, 1, 100),
                                RNG.uniform(-745.1, -708.5, 30), 10.0 ** RNG.uniform(-17, -1, 40) * -1.0])
-    return np.concatenate([RNG.uniform(-45, 45, 100), RNG.uniform(-1.5, 1.5, 150),
+    return np.concatenate([short, RNG.uniform(-45, 45, 100), RNG.uniform(-1.5, 1.5, 150),
                            10.0 ** RNG.uniform(-17, -1, 60) * RNG.choice([-1.0, 1.0], 60)])
 
 
 def _ulps(got: float, exact) -> float:
     """|got - exact| in units of the last place of the exact value rounded to a double (subnormal ulp below)."""
     nearest = float(exact)
-    return float(abs(mpmath.mpf(got) - exact)) / math.ulp(nearest) if nearest != 0.0 else abs(got) / 5e-324
+    ulp = math.ulp(nearest) if nearest != 0.0 else 5e-324
+    return float(abs(mpmath.mpf(got) - exact) / ulp)  # divided in mpmath (a subnormal difference would round)
 
 
 @pytest.mark.parametrize("name", list(FUNCTIONS))

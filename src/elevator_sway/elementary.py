@@ -17,6 +17,8 @@ Ranges:
 - sin, cos: |x| <= TRIG_MAX = 2^23 rad (k < 2^23 keeps k times each 30-bit part of pi/2 exact); beyond it, and
   for inf and nan, they return nan. sin(-0) = -0.
 - exp: every double (overflow to inf above 709.78, gradual underflow below -708.4, 0 below -745.2).
+  exp and expm1 take a series of seven terms, without reduction, for |x| <= 2^-7, sin and cos of five and
+  four for |x| <= 2^-5 (the modal building's step: as fast as libm's).
 - expm1: every double (-1 below -40, exp(x) above 40, x itself for |x| < 2^-54 (so -0 stays -0)).
 """
 from __future__ import annotations
@@ -123,6 +125,17 @@ def _cos_kernel(r_hi, r_lo, z, z_lo):
 
 
 @njit(cache=True)
+def _sincos_small(x):
+    """(sin x, cos x) for |x| <= 2^-5, no reduction: the series to x^9 and x^8 (truncation 2^-71 relative); the
+    modal building's step angles w_d h are this small, and the short series keeps its setup as fast as libm's."""
+    z, z_lo = _square(x)
+    s = x + x * z * (_S3 + z * (_S5 + z * (_S7 + z * _S9)))
+    hz = 0.5 * z
+    t = 1.0 - hz
+    return s, t + ((((1.0 - t) - hz) - 0.5 * z_lo) + z * z * (_C4 + z * (_C6 + z * _C8)))
+
+
+@njit(cache=True)
 def sincos(x):
     """(sin x, cos x) of x [rad], both from one range reduction; within an ulp for |x| <= TRIG_MAX, (nan, nan)
     beyond it and for inf and nan. Dimensionless."""
@@ -130,6 +143,8 @@ def sincos(x):
         return np.nan, np.nan
     if abs(x) < 7.450580596923828e-09:  # 2^-27: sin x = x, cos x = 1 in doubles
         return x, 1.0
+    if abs(x) <= 0.03125:
+        return _sincos_small(x)
     k, r_hi, r_lo = _reduce_pio2(x)
     z, z_lo = _square(r_hi)
     s, c = _sin_kernel(r_hi, r_lo, z), _cos_kernel(r_hi, r_lo, z, z_lo)
@@ -184,6 +199,14 @@ def _expm1_kernel(r):
 
 
 @njit(cache=True)
+def _expm1_small(r):
+    """expm1(r) - r for |r| <= 2^-7 by the series to r^7 (truncation 2^-64 relative): the modal building's
+    arguments, zeta w h, are this small, and the short series keeps its step setup as fast as libm's."""
+    z, z_lo = _square(r)
+    return z * (_E2 + r * (_E3 + r * (_E4 + r * (_E5 + r * (_E6 + r * _E7))))) + 0.5 * z_lo
+
+
+@njit(cache=True)
 def exp(x):
     """e^x of x (dimensionless): within an ulp; inf above 709.78, 0 below -745.2, nan for nan."""
     if not x < 710.0:
@@ -192,6 +215,10 @@ def exp(x):
         return 0.0
     if abs(x) < 5.551115123125783e-17:  # 2^-54: e^x rounds to 1 + x
         return 1.0 + x
+    if abs(x) <= 0.0078125:  # 2^-7: no reduction, the short series
+        s, s_err = _two_sum(x, _expm1_small(x))
+        hi, lo = _two_sum(1.0, s)
+        return hi + (lo + s_err)
     k, r_hi, r_lo = _reduce_ln2(x)
     q = _expm1_kernel(r_hi) + r_lo * (1.0 + r_hi)  # expm1(r) - r_hi
     s, s_err = _two_sum(r_hi, q)
@@ -214,6 +241,8 @@ def expm1(x):
         return exp(x)  # the -1 is below half an ulp of e^x
     if x < -40.0:
         return -1.0  # e^x below half an ulp of 1
+    if abs(x) <= 0.0078125:  # 2^-7: the short series
+        return x + _expm1_small(x)
     if abs(x) <= 0.34657359027997264:  # ln2/2: the series directly
         return x + _expm1_kernel(x)
     k, r_hi, r_lo = _reduce_ln2(x)
