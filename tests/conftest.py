@@ -1,4 +1,4 @@
-"""Shared fixtures (the FMUs, built once per test session from fmu_src/ by build_fmu.py) and the hypothesis profiles.
+"""Shared fixtures (the FMUs, pythonfmu and native, built once per test session by build_fmu.py) and the hypothesis profiles.
 
 The default run is deterministic: hypothesis draws the same examples every time (``derandomize``: a seed from
 each test's source) and keeps no example database, so neither chance nor a database left by an earlier run
@@ -41,6 +41,17 @@ def built(tmp_path_factory) -> Path:
 def fmu_dir(built) -> Path:
     """Folder of the four freshly built .fmu files."""
     return built / "fmu"
+
+
+@pytest.fixture(scope="session")
+def native_dir(tmp_path_factory) -> Path:
+    """Folder of the three native FMUs (``build_fmu.py --native``: the kernels compiled afresh for the pinned
+    CPU), built once for the session and shared by tests/test_native_fmu.py and tests/test_native_drive.py."""
+    from elevator_sway.fmu.native import build_native
+
+    out = tmp_path_factory.mktemp("native") / "fmu-native"
+    build_native(out, log=lambda *_: None)
+    return out
 
 
 def pytest_sessionfinish(session, exitstatus):

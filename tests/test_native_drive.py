@@ -176,13 +176,9 @@ OUTPUTS = tuple(kernels.DRIVE_OUT)
 
 
 @pytest.fixture(scope="module")
-def native_drive(tmp_path_factory) -> Path:
-    """The native ElevatorDrive.fmu alone (the kernels compiled afresh for the pinned CPU, about 40 s)."""
-    from elevator_sway.fmu.native import build_native
-
-    out = tmp_path_factory.mktemp("native-drive")
-    build_native(out, log=lambda *_: None, fmus=("ElevatorDrive",))
-    return out / "ElevatorDrive.fmu"
+def native_drive(native_dir) -> Path:
+    """The native ElevatorDrive.fmu of the session's native build (conftest.native_dir)."""
+    return native_dir / "ElevatorDrive.fmu"
 
 
 def _fmu_parameters(kw: dict) -> dict:
@@ -360,7 +356,7 @@ def test_native_drive_state_restored_mid_run_continues_bit_identically(native_dr
 
 
 @native
-def test_native_drive_model_description_and_binary(native_drive):
+def test_native_drive_model_description_and_binary(native_drive, tmp_path):
     """The native drive validates (fmpy), needs libc and libm only, has its run's parameters settable before
     initialisation (fixed, none frozen), command.l an input, and says so in its description."""
     from fmpy.validation import validate_fmu
@@ -370,7 +366,7 @@ def test_native_drive_model_description_and_binary(native_drive):
     assert validate_fmu(str(native_drive)) == []
     with zipfile.ZipFile(native_drive) as z:
         md = ET.fromstring(z.read("modelDescription.xml"))
-        so = native_drive.parent / "ElevatorDrive.so"
+        so = tmp_path / "ElevatorDrive.so"  # (not into the shared native_dir)
         so.write_bytes(z.read("binaries/linux64/ElevatorDrive.so"))
     symbols = undefined_symbols(so)
     assert symbols and set(symbols) <= ALLOWED_UNDEFINED

@@ -27,7 +27,6 @@ from elevator_sway.fmu.native import (
     NATIVE_CPU,
     NATIVE_FMUS,
     RECORD_FILE_VARIABLES,
-    build_native,
     read_resources,
     undefined_symbols,
 )
@@ -36,13 +35,6 @@ from elevator_sway.solver import COLUMNS
 ROOT = Path(__file__).resolve().parent.parent
 pytestmark = pytest.mark.skipif(shutil.which("gcc") is None or sys.platform != "linux",
                                 reason="the native build needs gcc on Linux")
-
-
-@pytest.fixture(scope="session")
-def native_dir(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("native") / "fmu-native"
-    build_native(out, log=lambda *_: None)
-    return out
 
 
 def _unpack(fmu: Path, into: Path) -> Path:
