@@ -137,7 +137,8 @@ def test_sin_is_odd_and_cos_even_bit_for_bit():
 
 def test_the_sine_building_refuses_a_phase_beyond_the_range():
     """Beyond TRIG_MAX of phase (t - t_start > 2^23 T1 / 2 pi: 267 000 s at T1 = 0.2 s) SineSway raises,
-    naming the limit, and the BuildingSway component refuses the step; within it both run."""
+    naming the limit, and the BuildingSway component refuses the step naming the phase, the limit and the last
+    time it can reach; within it both run."""
     limit = elementary.TRIG_MAX * 0.2 / (2 * math.pi)
     sway = SineSway(0.1, 0.2)
     y, _ = sway.evaluate([0.0, limit * 0.999])
@@ -146,5 +147,7 @@ def test_the_sine_building_refuses_a_phase_beyond_the_range():
         sway.evaluate([0.0, limit * 1.001])
     comp = BuildingComponent("sine", T1=0.2, t0=limit - 1.0)
     comp.step(limit - 1.0, 0.5)
-    with pytest.raises(ValueError, match="was refused"):
+    message = (rf"the sine building's phase 838862\d\.\d+ rad at t = {limit + 0.5!r} s exceeds "
+               rf"elementary.TRIG_MAX = 8388608.0 rad: at T1 = 0.2 s it cannot run beyond t = 267017\.68\d+ s")
+    with pytest.raises(ValueError, match=message):
         comp.step(limit - 0.5, 1.0)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -449,6 +450,26 @@ def test_frozen_parameter_and_bad_input_are_refused_with_a_message(native_dir):
 
     _refused(native_dir, building, retune_out_of_range, r"T1 = 40 s is outside its range \[0.2, 30\] s")
     _refused(native_dir, drive, lambda d: d.set({"v_max": 30.0}), r"v_max = 30 m/s is outside its range \(0, 20\] m/s")
+
+
+def test_sine_building_beyond_its_phase_range_is_refused_with_the_pythonfmu_message(native_dir):
+    """A step whose sine phase passes elementary.TRIG_MAX: fmi2Error with BuildingComponent's message (the phase,
+    the limit, the last time reachable at this T1), the step before it run."""
+    from elevator_sway import elementary
+    from elevator_sway.fmu.components import BuildingComponent
+
+    limit = elementary.TRIG_MAX * 0.2 / (2 * math.pi)
+    comp = BuildingComponent("sine", T1=0.2, t0=limit - 1.0)
+    comp.step(limit - 1.0, 0.5)
+    with pytest.raises(ValueError) as python:
+        comp.step(limit - 0.5, 1.0)
+
+    def late(b):
+        b.initialise(limit - 1.0, {"T1": 0.2})
+        b.do_step(limit - 1.0, 0.5)
+        b.do_step(limit - 0.5, 1.0)
+
+    _refused(native_dir, "BuildingSway", late, re.escape(str(python.value)))
 
 
 _BUILDING_SETS = {500: {"T1": 2.2, "A_roof": 0.3}, 1200: {"t_start": 15.0, "zeta": 0.1},

@@ -590,6 +590,12 @@ static fmi2Status model_step(es_instance *c, double t, double h)
     if (fabs(ga) > ES_MAX_GROUND_ACCELERATION) /* elevator_sway.building.MAX_GROUND_ACCELERATION */
         return fail(c, "ground.a = %s m/s2 is outside [-%s, %s] m/s2 (10 g)", num(ga), num(ES_MAX_GROUND_ACCELERATION), num(ES_MAX_GROUND_ACCELERATION));
     if (r == DIVERGED) return fail(c, "the building model diverged at t = %.6g s", t + h);
+    const double *cfg = entry_f64(c, ES_B_CFG);
+    if (r == DECLINED && cfg[ES_BC_MODAL] == 0.0) { /* the sine's phase beyond elementary.TRIG_MAX: BuildingComponent._phase_refused */
+        double w = cfg[ES_BC_OMEGA], t_ref = cfg[ES_BC_T_REF];
+        return fail(c, "the sine building's phase %s rad at t = %s s exceeds elementary.TRIG_MAX = %s rad: at T1 = %s s it cannot run beyond t = %s s",
+                    pyfloat(w * (t + h - t_ref)), pyfloat(t + h), pyfloat(ES_TRIG_MAX), pyfloat(value_of(c, "T1")), pyfloat(t_ref + ES_TRIG_MAX / w));
+    }
     return fail(c, "the building step from t = %s s over h = %s s was refused", num(t), num(h));
 }
 #endif

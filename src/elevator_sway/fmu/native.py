@@ -691,11 +691,14 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 note = ("Native build (no Python): nothing is frozen; both excitations (the sine, and the "
                         "fundamental mode driven by ground.a and wind.F); the tunable parameters change between "
                         f"communication points as in the pythonfmu FMU; compiled for {cpu}")
+                from .. import elementary
                 from ..building import MAX_GROUND_ACCELERATION
                 constants = {"ES_B_CFG": kernels.B_CFG, "ES_B_STATE": kernels.B_STATE, "ES_B_IN": kernels.B_IN,
                              "ES_B_OUT": kernels.B_OUT, "ES_BS_T": kernels.BS_T, "ES_BI_GROUND_A": kernels.BI_GROUND_A,
-                             "ES_BI_WIND": kernels.BI_WIND,
-                             "ES_MAX_GROUND_ACCELERATION": _c_double(MAX_GROUND_ACCELERATION)}
+                             "ES_BI_WIND": kernels.BI_WIND, "ES_BC_MODAL": kernels.BC_MODAL,
+                             "ES_BC_OMEGA": kernels.BC_OMEGA, "ES_BC_T_REF": kernels.BC_T_REF,
+                             "ES_MAX_GROUND_ACCELERATION": _c_double(MAX_GROUND_ACCELERATION),
+                             "ES_TRIG_MAX": _c_double(elementary.TRIG_MAX)}
             else:
                 cls, slave = drive_cls, drive_slave
                 from ..profile import A_MAX_LIMIT, PE_FIRST, PROFILE_ERRORS
