@@ -18,7 +18,7 @@ Ranges:
   for inf and nan, they return nan. sin(-0) = -0.
 - exp: every double (overflow to inf above 709.78, gradual underflow below -708.4, 0 below -745.2).
   exp and expm1 take a series of seven terms, without reduction, for |x| <= 2^-7, sin and cos of five and
-  four for |x| <= 2^-5 (the modal building's step: as fast as libm's).
+  four for |x| <= 2^-5 (the modal building's step setup: 2.2 times libm's cost, bench_elementary.py).
 - expm1: every double (-1 below -40, exp(x) above 40, x itself for |x| < 2^-54 (so -0 stays -0)).
 """
 from __future__ import annotations
@@ -127,7 +127,7 @@ def _cos_kernel(r_hi, r_lo, z, z_lo):
 @njit(cache=True)
 def _sincos_small(x):
     """(sin x, cos x) for |x| <= 2^-5, no reduction: the series to x^9 and x^8 (truncation 2^-71 relative); the
-    modal building's step angles w_d h are this small, and the short series keeps its setup as fast as libm's."""
+    modal building's step angles w_d h are this small (the setup then costs 2.2 times libm's, bench_elementary.py)."""
     z, z_lo = _square(x)
     s = x + x * z * (_S3 + z * (_S5 + z * (_S7 + z * _S9)))
     hz = 0.5 * z
@@ -201,7 +201,7 @@ def _expm1_kernel(r):
 @njit(cache=True)
 def _expm1_small(r):
     """expm1(r) - r for |r| <= 2^-7 by the series to r^7 (truncation 2^-64 relative): the modal building's
-    arguments, zeta w h, are this small, and the short series keeps its step setup as fast as libm's."""
+    arguments, zeta w h, are this small (the setup then costs 2.2 times libm's, bench_elementary.py)."""
     z, z_lo = _square(r)
     return z * (_E2 + r * (_E3 + r * (_E4 + r * (_E5 + r * (_E6 + r * _E7))))) + 0.5 * z_lo
 
