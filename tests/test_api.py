@@ -200,7 +200,7 @@ def test_any_object_with_what_the_protocols_name_drives_a_scenario():
     assert isinstance(_MySine(p.A_roof, p.T1), Sway) and isinstance(_MyParked(l), Drive)
     ref = es.simulate(es.Scenario(es.SineSway(p.A_roof, p.T1), es.ParkedDrive(l), 1.0), p, progress=False)
     own = es.simulate(es.Scenario(_MySine(p.A_roof, p.T1), _MyParked(l), 1.0), p, progress=False)
-    np.testing.assert_allclose(own.data, ref.data, rtol=1e-12, atol=1e-15)
+    np.testing.assert_array_equal(own.data, ref.data)  # the same sine and drive: the same bits
     assert np.abs(ref["rope.y_mid"]).max() > 0  # the sway moved something
 
 
