@@ -637,7 +637,7 @@ static fmi2Status drive_refused(es_instance *c, int code, const double *p)
 static fmi2Status model_start(es_instance *c)
 {
     double *p = entry_f64(c, ES_D_RUN);
-    if (entry_n0(c, ES_D_RUN) != ES_DR_T_TOTAL_MAX + 1) return fail(c, "the frozen model's run entry does not match this binary");
+    if (entry_n0(c, ES_D_RUN) != ES_N_RUN) return fail(c, "the frozen model's run entry does not match this binary");
     if (p[ES_DR_DIRECTION] != 1.0 && p[ES_DR_DIRECTION] != -1.0) return drive_refused(c, ES_PE_DIRECTION, p);
     int r = es_start_ElevatorDrive(c->table, c->time, 0.0);
     return r == DONE ? fmi2OK : drive_refused(c, r, p);

@@ -718,7 +718,7 @@ def build_native(out: Path, settings: dict[str, str] | None = None, cpu: str = N
                 errors.update({f"ES_DE_{n.upper()}": kernels.DE_FIRST + i for i, n in enumerate(kernels.DRIVE_ERRORS)})
                 constants = {"ES_D_STATE": kernels.D_STATE, "ES_D_IN": kernels.D_IN, "ES_D_RUN": kernels.D_ENTRIES,
                              "ES_DS_T": kernels.DS_T, "ES_DI_COMMAND": kernels.DI_COMMAND,
-                             "ES_N_RUN": len(DRIVE_RUN), "ES_PLANNED": kernels.PLANNED,
+                             "ES_N_RUN": len(DRIVE_RUN + DRIVE_REPORT), "ES_PLANNED": kernels.PLANNED,
                              "ES_A_MAX_LIMIT": _c_double(A_MAX_LIMIT), "ES_V_MAX_LIMIT": _c_double(kernels.V_MAX_LIMIT),
                              **errors}
                 constants.update({f"ES_DR_{n.upper()}": i for i, n in enumerate(DRIVE_RUN + DRIVE_REPORT)})
