@@ -579,8 +579,7 @@ def drive_replan(tab, t, l_target):
         return False
     delta = d - l_total
     # (a run the construction refuses, rounding at the edge of the cruise: finish the run instead)
-    if profile_fill(table, l_start, l_total + delta, t_total + delta / v, v, a_max, -1.0 if sign < 0 else 1.0,
-                    t_start) != PROFILE_OK:
+    if profile_fill(table, l_start, l_total + delta, t_total + delta / v, v, a_max, sign, t_start) != PROFILE_OK:
         return False
     state[DS_HANDLED], state[DS_DEFERRED] = l_target, 0.0
     drive_outputs(tab)
