@@ -383,7 +383,6 @@ class Cosimulation:
             start_inputs = dict(values["elevator"])
             start_inputs.update(zip(dst, self.u.tolist()))
             elevator.initialise(0.0, start_inputs)
-            self._write_elevator = elevator.writer(dst)
             self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
             if self.operated:  # its inputs from the sources' outputs at the start
                 operation = self.instances["operation"]
