@@ -378,7 +378,7 @@ class Cosimulation:
             self._lead = len(read_b) - len(conn_b)  # the building's outputs before the elevator's inputs
             self._read_building = building.reader(read_b)
             self._read_drive = drive.reader(read_d)
-            dst = tuple(i for *_, i, _u in CONNECTIONS)
+            dst = tuple(i for s in ("building", "drive") for a, _o, _b, i, _u in CONNECTIONS if a == s)  # (as a row)
             self.u = self._sources()[self._lead:self._lead + len(dst)]  # the elevator starts where the sources are
             start_inputs = dict(values["elevator"])
             start_inputs.update(zip(dst, self.u.tolist()))
@@ -425,11 +425,11 @@ class Cosimulation:
         self._width = n_out + 1 + len(read_b) + len(read_d) + int(self.operated)
         self.last = self._row_now()  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
-        recorded = [("building", "y_roof"), ("drive", "l"), ("drive", "v"), ("drive", "a")]  # the sources' columns
+        recorded = [(a, o, i) for a, o, _b, i, _u in CONNECTIONS if i in col]  # inputs in COLUMNS
         in_row = [("building", o) for o in read_b] + [("drive", o) for o in read_d]
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
-        self._in_idx = np.array([col[f"{a}.{o}"] for a, o in recorded])
-        self._src_idx = n_out + 1 + np.array([in_row.index(s) for s in recorded])
+        self._in_idx = np.array([col[i] for *_, i in recorded])
+        self._src_idx = n_out + 1 + np.array([in_row.index((a, o)) for a, o, _ in recorded])
         self.k = 0  # communication steps taken
         self._failed = False
         self.dt_min = math.inf
