@@ -368,6 +368,8 @@ class Cosimulation:
             conn_b = tuple(o for a, o, *_ in CONNECTIONS if a == "building")
             conn_d = tuple(o for a, o, *_ in CONNECTIONS if a == "drive")
             op_in = {(a, o): i for a, o, b, i, _ in OPERATED_CONNECTIONS if b == "operation"} if self.operated else {}
+            command = ([(o, i) for a, o, b, i, _ in OPERATED_CONNECTIONS if (a, b) == ("operation", "drive")]
+                       if self.operated else [])  # (SwayOperation's output, ElevatorDrive's input): command.l
             op_b = tuple(o for a, o in op_in if a == "building")
             op_d = tuple(o for a, o in op_in if a == "drive")
             read_b = tuple(o for o in op_b if o not in conn_b) + conn_b
@@ -389,7 +391,7 @@ class Cosimulation:
                 sources = dict(zip([("building", o) for o in read_b] + [("drive", o) for o in read_d],
                                    self._sources()))
                 operation.initialise(0.0, {**values["operation"], **{i: sources[s] for s, i in op_in.items()}})
-                self._read_command = operation.reader(("command.l",))
+                self._read_command = operation.reader(tuple(o for o, _ in command))
         except BaseException:
             self.close()
             raise
@@ -399,7 +401,8 @@ class Cosimulation:
         if self.operated:  # its inputs from the building, from the drive; the drive's command.l; its command.l
             vr_arrays += [operation.value_references(tuple(op_in[("building", o)] for o in op_runs[0])),
                           operation.value_references(tuple(op_in[("drive", o)] for o in op_runs[1])),
-                          drive.value_references(("command.l",)), operation.value_references(("command.l",))]
+                          drive.value_references(tuple(i for _, i in command)),
+                          operation.value_references(tuple(o for o, _ in command))]
         self._vr_arrays = vr_arrays  # (their addresses are in _vrs)
         self._vrs = np.array([a.ctypes.data for a in vr_arrays])
         counts = np.array([len(a) for a in vr_arrays])
@@ -422,7 +425,7 @@ class Cosimulation:
         at_drive = at_building + 8 * len(read_b)
         self._at = (at_building, at_building + 8 * self._lead, at_drive, at_drive + 8 * (len(read_d) - len(op_d)),
                     at_drive + 8 * len(read_d))  # building, elevator inputs, drive, operation's from the drive, command
-        self._width = n_out + 1 + len(read_b) + len(read_d) + int(self.operated)
+        self._width = n_out + 1 + len(read_b) + len(read_d) + len(command)
         self.last = self._row_now()  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         recorded = [(a, o, i) for a, o, _b, i, _u in CONNECTIONS if i in col]  # inputs in COLUMNS
