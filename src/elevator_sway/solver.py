@@ -193,8 +193,7 @@ ADVANCE_BUFFERS = 7
 @njit(cache=True)
 def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model, psi, phi,
             split_min, ratio_power, records):
-    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written, shoe data), the shoe
-    data being ``shoes`` itself.
+    """Take ``n_steps`` Zhai steps of length ``dt`` [s]; returns (status, records written).
 
     ``inputs`` holds the input vector at t + k dt, k = 0 ... n_steps (linear
     interpolation inside a step). State arrays, ``carry`` and ``shoes`` (the shoe data of the current state) are
@@ -204,7 +203,7 @@ def advance(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, reco
     status, n_rec = advance_in(X_io, V_io, A_io, A_prev_io, carry, shoes, n_steps, dt, inputs, record_every, model,
                                psi, phi, split_min, ratio_power, records, np.empty((ADVANCE_BUFFERS, X_io.size)),
                                np.empty_like(shoes), phi_up, phi_low, z_cache, np.empty(inputs.shape[1]))
-    return status, n_rec, shoes
+    return status, n_rec
 
 
 @njit(cache=True)
@@ -544,9 +543,9 @@ class Solver:
         (after appending the good rows to ``out``)."""
         p = self.params
         try:
-            status, n_rec, _ = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt,
-                                       inputs, record_every, self.model, p.zhai_psi, p.zhai_phi,
-                                       p.zhai_split_min, p.zhai_ratio_power, records)  # (self.shoes in place)
+            status, n_rec = advance(self.X, self.V, self.A, self.A_prev, self.carry, self.shoes, n, dt, inputs,
+                                    record_every, self.model, p.zhai_psi, p.zhai_phi, p.zhai_split_min,
+                                    p.zhai_ratio_power, records)  # (self.shoes in place)
         except ZeroDivisionError:
             raise DivergenceError(f"the integration met a division by zero near t = {self.time:.4f} s; "
                                   "the state or the inputs left the model's range") from None
