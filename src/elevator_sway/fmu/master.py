@@ -377,13 +377,13 @@ class Cosimulation:
             op_runs = (read_b[:len(op_b)], read_d[len(read_d) - len(op_d):])
             if set(op_runs[0]) != set(op_b) or set(op_runs[1]) != set(op_d) or len(op_b) + len(op_d) != len(op_in):
                 raise CosimError(f"SwayOperation's inputs {sorted(op_in)} do not lie contiguous in the master's rows")
-            self._lead = len(read_b) - len(conn_b)  # the building's outputs before the elevator's inputs
+            lead = len(read_b) - len(conn_b)  # the building's outputs before the elevator's inputs
             self._read_building = building.reader(read_b)
             self._read_drive = drive.reader(read_d)
             dst = tuple(i for s in ("building", "drive") for a, _o, _b, i, _u in CONNECTIONS if a == s)  # (as a row)
-            self.u = self._sources()[self._lead:self._lead + len(dst)]  # the elevator starts where the sources are
+            u0 = self._sources()[lead:lead + len(dst)]  # the elevator starts where the sources are
             start_inputs = dict(values["elevator"])
-            start_inputs.update(zip(dst, self.u.tolist()))
+            start_inputs.update(zip(dst, u0.tolist()))
             elevator.initialise(0.0, start_inputs)
             self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
             if self.operated:  # its inputs from the sources' outputs at the start
@@ -423,7 +423,7 @@ class Cosimulation:
         self._n_out = n_out
         at_building = 8 * (n_out + 1)  # byte offsets in a row (see _steps_loop)
         at_drive = at_building + 8 * len(read_b)
-        self._at = (at_building, at_building + 8 * self._lead, at_drive, at_drive + 8 * (len(read_d) - len(op_d)),
+        self._at = (at_building, at_building + 8 * lead, at_drive, at_drive + 8 * (len(read_d) - len(op_d)),
                     at_drive + 8 * len(read_d))  # building, elevator inputs, drive, operation's from the drive, command
         self._width = n_out + 1 + len(read_b) + len(read_d) + len(command)
         self.last = self._row_now()  # the row at the current time
@@ -442,6 +442,12 @@ class Cosimulation:
         """The inner loop's row at the current time, read from the FMUs."""
         command = self._read_command() if self.operated else np.zeros(0)
         return np.concatenate([self._read_elevator(), self._sources(), command])
+
+    @property
+    def u(self) -> np.ndarray:
+        """The elevator's inputs at the current time (SI; the building's outputs, then the drive's): a copy."""
+        at = self._at[1] // 8
+        return self.last[at:at + len(self._vr_in)].copy()
 
     @property
     def time(self) -> float:
@@ -490,7 +496,6 @@ class Cosimulation:
             raise CosimError(f"{inst.name}: {what} at t = {(k0 + done) * h:.6g} s failed: {inst.last_error()}")
         n_out = self._n_out
         self.last = raw[n_steps].copy()
-        self.u = self.last[n_out + 1 + self._lead:n_out + 1 + self._lead + len(self._vr_in)].copy()
         if n_steps:
             self.dt_min = min(self.dt_min, float(raw[1:, n_out].min()))
         first = (every - k0 % every) % every or every  # rows at k multiple of every
@@ -499,7 +504,7 @@ class Cosimulation:
 
     def checkpoint(self) -> bytes:
         """The whole co-simulation state as bytes (an npz archive: the FMUs' serialised states and the master's)."""
-        arrays = {"master": np.array([self.k, self.step, self.dt_min]), "u": self.u.copy()}
+        arrays = {"master": np.array([self.k, self.step, self.dt_min])}
         for comp, inst in self.instances.items():
             state = inst.call("getFMUstate", inst.fmu.getFMUstate)
             try:
@@ -525,7 +530,7 @@ class Cosimulation:
                     inst.call("setFMUstate", inst.fmu.setFMUstate, state)
                 finally:
                     inst.fmu.freeFMUstate(state)
-            self.k, self.dt_min, self.u = int(k), float(dt_min), z["u"].copy()
+            self.k, self.dt_min = int(k), float(dt_min)
             self._failed = False
             self.last = self._row_now()
 
