@@ -381,16 +381,15 @@ class Cosimulation:
             self._read_building = building.reader(read_b)
             self._read_drive = drive.reader(read_d)
             dst = tuple(i for s in ("building", "drive") for a, _o, _b, i, _u in CONNECTIONS if a == s)  # (as a row)
-            u0 = self._sources()[lead:lead + len(dst)]  # the elevator starts where the sources are
-            start_inputs = dict(values["elevator"])
-            start_inputs.update(zip(dst, u0.tolist()))
+            in_row = [("building", o) for o in read_b] + [("drive", o) for o in read_d]  # (source, output)
+            start = dict(zip(in_row, self._sources().tolist()))  # the sources' outputs at the start
+            start_inputs = dict(values["elevator"])  # the elevator starts where the sources are
+            start_inputs.update({i: start[(a, o)] for a, o, _b, i, _u in CONNECTIONS})
             elevator.initialise(0.0, start_inputs)
             self._read_elevator = elevator.reader(tuple(ELEVATOR_OUTPUTS) + ("solver.dt",))
             if self.operated:  # its inputs from the sources' outputs at the start
                 operation = self.instances["operation"]
-                sources = dict(zip([("building", o) for o in read_b] + [("drive", o) for o in read_d],
-                                   self._sources()))
-                operation.initialise(0.0, {**values["operation"], **{i: sources[s] for s, i in op_in.items()}})
+                operation.initialise(0.0, {**values["operation"], **{i: start[s] for s, i in op_in.items()}})
                 self._read_command = operation.reader(tuple(o for o, _ in command))
         except BaseException:
             self.close()
@@ -429,7 +428,6 @@ class Cosimulation:
         self.last = self._row_now()  # the row at the current time
         col = {c: i for i, c in enumerate(COLUMNS)}
         recorded = [(a, o, i) for a, o, _b, i, _u in CONNECTIONS if i in col]  # inputs in COLUMNS
-        in_row = [("building", o) for o in read_b] + [("drive", o) for o in read_d]
         self._out_idx = np.array([col[c] for c in ELEVATOR_OUTPUTS])
         self._in_idx = np.array([col[i] for *_, i in recorded])
         self._src_idx = n_out + 1 + np.array([in_row.index((a, o)) for a, o, _ in recorded])
