@@ -147,14 +147,14 @@ def main() -> int:
         step_b, get_b = b.c_function("fmi2DoStep"), b.c_function("fmi2GetReal")
         step_d, get_d = d.c_function("fmi2DoStep"), d.c_function("fmi2GetReal")
         ce, cb, cd = e.fmu.component, b.fmu.component, d.fmu.component
-        buf = np.zeros(64)
+        buf = cs.last.copy()  # one row in the master's own layout (Cosimulation._at: byte offsets in a row)
         at = buf.ctypes.data
-        vi, vo, vb, vd = cs._vr_in, cs._vr_out, cs._vr_building, cs._vr_drive
-        buf[40:45] = cs.u
+        vi, vo, vb, vd = cs._vr_arrays[:4]
+        at_b, at_in, at_d = cs._at[0], cs._at[1], cs._at[2]
         for k in range(n):
             t = k * h
             c0 = time.perf_counter()
-            set_e(ce, vi.ctypes.data, len(vi), at + 8 * 40)
+            set_e(ce, vi.ctypes.data, len(vi), at + at_in)
             c1 = time.perf_counter()
             step_b(cb, t, h, 1)
             c2 = time.perf_counter()
@@ -163,8 +163,8 @@ def main() -> int:
             step_e(ce, t, h, 1)
             c4 = time.perf_counter()
             get_e(ce, vo.ctypes.data, len(vo), at)
-            get_b(cb, vb.ctypes.data, len(vb), at + 8 * 40)
-            get_d(cd, vd.ctypes.data, len(vd), at + 8 * 42)
+            get_b(cb, vb.ctypes.data, len(vb), at + at_b)
+            get_d(cd, vd.ctypes.data, len(vd), at + at_d)
             c5 = time.perf_counter()
             parts["exchange (1 set + 3 get)"] += (c1 - c0) + (c5 - c4)
             parts["BuildingSway doStep"] += c2 - c1
