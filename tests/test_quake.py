@@ -362,3 +362,23 @@ def test_the_quake_experiments_cosimulate_as_the_library_runs_them(fmu_dir, name
     for col in ("rope.y_mid", "rope.y_max", "car.y"):
         assert np.abs(co[col]).max() == pytest.approx(np.abs(mono[col]).max(), rel=0.01), col
     assert np.abs(co["rope.y_mid"]).max() > 0.2
+
+
+def test_a_quake_checkpoint_restores_after_its_cosimulation_closed(fmu_dir, tmp_path, monkeypatch):
+    """The building's FMU state names its ground.file: the record outlives the Cosimulation that wrote it (a file
+    named by its hash in the cache), so a checkpoint continues in a new Cosimulation after the first has closed,
+    bit for bit as one run."""
+    from elevator_sway.fmu.master import Cosimulation
+
+    monkeypatch.setenv("ELEVATOR_SWAY_CACHE", str(tmp_path / "cache"))
+    name, n = "quake-down-5-operated", 400  # 4 s
+    with Cosimulation(name, fmu_dir=fmu_dir) as whole:
+        straight = whole.advance(n)
+    with Cosimulation(name, fmu_dir=fmu_dir) as first:
+        head = first.advance(n // 2)
+        blob = first.checkpoint()
+    with Cosimulation(name, fmu_dir=fmu_dir) as second:
+        second.restore(blob)
+        tail = second.advance(n // 2)
+    assert np.array_equal(np.vstack([head, tail]), straight)
+    assert len(list((tmp_path / "cache" / "ground-records").glob("*.csv"))) == 1  # one record, shared

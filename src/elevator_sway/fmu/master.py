@@ -333,9 +333,7 @@ class Cosimulation:
 
     def __init__(self, scenario: str = "stationary-bottom", params: Parameters | None = None, *,
                  step: float = 0.01, fmu_dir: str | Path | None = None, **settings: Any) -> None:
-        import tempfile
-
-        from .ssp import GROUND_RECORD, OPERATED_COMPONENTS, OPERATED_CONNECTIONS, ground_record_csv
+        from .ssp import OPERATED_COMPONENTS, OPERATED_CONNECTIONS, ground_record_csv
 
         self.params = params or Parameters()
         self.scenario = experiment(scenario, self.params, **settings)
@@ -349,10 +347,7 @@ class Cosimulation:
         self._record_dir = None
         record = ground_record_csv(scenario, self.params, **settings)
         if record is not None:  # the synthetic record, to a file BuildingSway reads (bit for bit: every digit)
-            self._record_dir = tempfile.mkdtemp(prefix="elevator-sway-ground-")
-            path = Path(self._record_dir) / GROUND_RECORD
-            path.write_bytes(record)
-            values["building"]["ground.file"] = str(path)
+            values["building"]["ground.file"] = str(self._record_file(record))
         self.instances: dict[str, FMUInstance] = {}
         names = OPERATED_COMPONENTS if self.operated else COMPONENTS
         try:
@@ -435,6 +430,40 @@ class Cosimulation:
         self._failed = False
         self.dt_min = math.inf
         self.initial_row = self._rows(self.last[None, :], np.array([0.0]))[0]
+
+    def _record_file(self, record: bytes) -> Path:
+        """The file that holds ``record`` (a ground-record CSV) for BuildingSway's ``ground.file``.
+
+        It is named by the record's SHA-256 in the user's cache (``$ELEVATOR_SWAY_CACHE``, else
+        ~/.cache/elevator-sway, folder ``ground-records``) and kept after :meth:`close`: the building's FMU state
+        names the file, so a :meth:`checkpoint` restores into a new Cosimulation after this one has closed. An
+        existing file is used only if it holds exactly ``record``; where the cache cannot be written, the record
+        goes to a temporary folder that :meth:`close` removes.
+        """
+        import hashlib
+        import tempfile
+
+        from ..rail import _cache_dir
+        from .ssp import GROUND_RECORD
+
+        digest = hashlib.sha256(record).hexdigest()[:24]
+        root = _cache_dir()
+        if root is not None:
+            path = root / "ground-records" / f"{digest}-{GROUND_RECORD}"
+            try:
+                if path.is_file() and path.read_bytes() == record:
+                    return path
+                path.parent.mkdir(parents=True, exist_ok=True)
+                part = path.with_name(f"{path.name}.{os.getpid()}.part")
+                part.write_bytes(record)
+                os.replace(part, path)  # atomic: another process never reads half a record
+                return path
+            except OSError:
+                pass
+        self._record_dir = tempfile.mkdtemp(prefix="elevator-sway-ground-")
+        path = Path(self._record_dir) / GROUND_RECORD
+        path.write_bytes(record)
+        return path
 
     def _row_now(self) -> np.ndarray:
         """The inner loop's row at the current time, read from the FMUs."""
@@ -533,7 +562,7 @@ class Cosimulation:
             self.last = self._row_now()
 
     def close(self) -> None:
-        """Free the FMU instances and remove a temporary ground record (safe to call twice)."""
+        """Free the FMU instances and remove a ground record written to a temporary folder (safe to call twice)."""
         for inst in self.instances.values():
             inst.free()
         if self._record_dir is not None:
