@@ -143,7 +143,9 @@ def test_the_sine_building_refuses_a_phase_beyond_the_range():
     sway = SineSway(0.1, 0.2)
     y, _ = sway.evaluate([0.0, limit * 0.999])
     assert np.isfinite(y).all()
-    with pytest.raises(SwayError, match=r"2 pi \(t - t_start\) / T1 must stay within 8\.38861e\+06 rad"):
+    with pytest.raises(SwayError, match=rf"SineSway: the sine building's phase 839\d{{4}}\.\d+ rad at t = "
+                       rf"{limit * 1.001!r} s exceeds elementary.TRIG_MAX = 8388608.0 rad: at T1 = 0.2 s it cannot "
+                       rf"run beyond t = {limit!r} s"):
         sway.evaluate([0.0, limit * 1.001])
     comp = BuildingComponent("sine", T1=0.2, t0=limit - 1.0)
     comp.step(limit - 1.0, 0.5)

@@ -15,7 +15,7 @@ from . import elementary
 
 __all__ = ["mode_shape", "SineSway", "TabulatedSway", "ModalSway", "SwayError", "CUBIC_PARTICIPATION",
            "oscillator_propagator", "mode_shape_at", "modal_forcing", "modal_propagate", "modal_acceleration",
-           "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION", "check_ground_acceleration"]
+           "DEFAULT_MODAL_MASS", "MAX_GROUND_ACCELERATION", "check_ground_acceleration", "sine_phase_refusal"]
 
 MAX_GROUND_ACCELERATION = 100.0
 """Largest |ground acceleration| a record may hold [m/s2] (about 10 g; the strongest records reach 3-4 g): beyond
@@ -108,6 +108,16 @@ def _checked_series(what: str, t, name: str, values) -> tuple[np.ndarray, np.nda
     return t, values
 
 
+def sine_phase_refusal(t: float, t_ref: float, w: float, period: float) -> str:
+    """The message for a time t [s] at which the sine sway's phase w (t - t_ref) [rad] (w = 2 pi / period [rad/s],
+    t_ref [s] where the phase is 0) lies beyond :data:`elementary.TRIG_MAX`: the phase, the limit, and the last time
+    [s] the sine can reach at this period [s]. :class:`SineSway` and the BuildingSway FMUs refuse with it (the
+    native wrapper, ``native.c``, writes the same text)."""
+    return (f"the sine building's phase {w * (t - t_ref)!r} rad at t = {t!r} s exceeds elementary.TRIG_MAX = "
+            f"{elementary.TRIG_MAX!r} rad: at T1 = {period!r} s it cannot run beyond t = "
+            f"{t_ref + elementary.TRIG_MAX / w!r} s")
+
+
 class SineSway:
     """The paper's roof sway Y(t) = A sin(2 pi (t - t_start) / T1) from t = t_start on (zero before).
 
@@ -150,9 +160,7 @@ class SineSway:
         phase = w * tau
         if np.any(on & ~(np.abs(phase) <= elementary.TRIG_MAX)):
             late = float(np.max(np.where(on, t, -np.inf)))
-            raise SwayError(f"SineSway: t = {late!r} s is beyond the sine's range: 2 pi (t - t_start) / T1 must stay "
-                            f"within {elementary.TRIG_MAX:g} rad (t - t_start <= "
-                            f"{elementary.TRIG_MAX * self.period / (2 * math.pi):.6g} s at T1 = {self.period:g} s)")
+            raise SwayError("SineSway: " + sine_phase_refusal(late, self.t_start, w, self.period))
         # the library's own sine (elementary): the FMUs' building computes the same bits on every platform
         s, c = elementary.sincos_array(phase.ravel())
         return (np.where(on, self.amplitude * s.reshape(phase.shape), 0.0),

@@ -18,8 +18,8 @@ import numbers
 
 import numpy as np
 
-from .. import elementary, rail, system
-from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION
+from .. import rail, system
+from ..building import CUBIC_PARTICIPATION, DEFAULT_MODAL_MASS, MAX_GROUND_ACCELERATION, sine_phase_refusal
 from ..experiments import ParkedDrive
 from ..inputs import INPUT_OK, N_INPUTS, input_error, input_limits, input_rule_broken
 from ..parameters import ParameterError, Parameters
@@ -437,10 +437,7 @@ class BuildingComponent:
         """The message for a time t [s] at which the sine's phase w (t - t_ref) lies beyond elementary.TRIG_MAX
         (kernels.building_step declines it; the native FMU logs the same text): the phase, the limit, and the
         last time the sine building can reach at this T1."""
-        w, t_ref = float(self.cfg[kernels.BC_OMEGA]), float(self.cfg[kernels.BC_T_REF])
-        return (f"the sine building's phase {w * (t - t_ref)!r} rad at t = {t!r} s exceeds elementary.TRIG_MAX = "
-                f"{elementary.TRIG_MAX!r} rad: at T1 = {self.T1!r} s it cannot run beyond t = "
-                f"{t_ref + elementary.TRIG_MAX / w!r} s")
+        return sine_phase_refusal(t, float(self.cfg[kernels.BC_T_REF]), float(self.cfg[kernels.BC_OMEGA]), self.T1)
 
     def continued(self, T1: float, A_roof: float, t_start: float, zeta: float, participation: float,
                   modal_mass: float) -> BuildingComponent:
