@@ -28,45 +28,33 @@ int main(int argc, char **argv)
         if (fscanf(plan, "%u", &vr[i]) != 1) return 2;
     fclose(plan);
     enum { EXC, T1, A_ROOF, T_START, ZETA, PART, MASS, GA, WIND, Y };
-    void *lib = open_library(lib_path);
-    if (!lib) { fprintf(stderr, "cannot load %s\n", lib_path); return 3; }
-    fmi2InstantiateTYPE *instantiate = need(lib, "fmi2Instantiate");
-    fmi2SetupExperimentTYPE *setup = need(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter = need(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = need(lib, "fmi2ExitInitializationMode");
-    fmi2SetRealTYPE *set_real = need(lib, "fmi2SetReal");
-    fmi2SetIntegerTYPE *set_integer = need(lib, "fmi2SetInteger");
-    fmi2GetRealTYPE *get_real = need(lib, "fmi2GetReal");
-    fmi2DoStepTYPE *do_step = need(lib, "fmi2DoStep");
-    fmi2FreeInstanceTYPE *free_instance = need(lib, "fmi2FreeInstance");
-    static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("building", fmi2CoSimulation, guid, res, &cb, fmi2False, fmi2False);
-    if (!c) { fprintf(stderr, "instantiate failed\n"); return 4; }
-    CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    fmu_t f;
+    load(&f, lib_path, res, guid, "building");
+    fmi2Component c = f.c;
     fmi2Integer modal = 2;
     double start[2] = {3.0, 0.25};
     unsigned start_vr[2] = {vr[T1], vr[T_START]};
-    CHECK(set_integer(c, &vr[EXC], 1, &modal));
-    CHECK(set_real(c, start_vr, 2, start));
-    CHECK(enter(c)); CHECK(exit_init(c));
+    CHECK(f.set_integer(c, &vr[EXC], 1, &modal));
+    CHECK(f.set_real(c, start_vr, 2, start));
+    CHECK(f.enter(c)); CHECK(f.exit_init(c));
     /* the sets of _BUILDING_SETS */
     unsigned s500[2] = {vr[T1], vr[A_ROOF]}, s1200[2] = {vr[T_START], vr[ZETA]}, s1900[3] = {vr[PART], vr[MASS], vr[T1]};
     double v500[2] = {2.2, 0.3}, v1200[2] = {15.0, 0.1}, v1900[3] = {1.2, 5e6, 5.5}, v2500 = 5.5;
     double t = 0.0, y[3];
     for (long k = 0; k < 3000; ++k) {
         double h = k < 2000 ? 0.01 : 0.005;
-        if (k == 500) CHECK(set_real(c, s500, 2, v500));
-        if (k == 1200) CHECK(set_real(c, s1200, 2, v1200));
-        if (k == 1900) CHECK(set_real(c, s1900, 3, v1900));
-        if (k == 2500) CHECK(set_real(c, &vr[T1], 1, &v2500));
+        if (k == 500) CHECK(f.set_real(c, s500, 2, v500));
+        if (k == 1200) CHECK(f.set_real(c, s1200, 2, v1200));
+        if (k == 1900) CHECK(f.set_real(c, s1900, 3, v1900));
+        if (k == 2500) CHECK(f.set_real(c, &vr[T1], 1, &v2500));
         double u[2] = {ground_a(k), wind_f(k)};
         unsigned uvr[2] = {vr[GA], vr[WIND]};
-        CHECK(set_real(c, uvr, 2, u));
-        CHECK(do_step(c, t, h, fmi2True));
-        CHECK(get_real(c, &vr[Y], 3, y));
+        CHECK(f.set_real(c, uvr, 2, u));
+        CHECK(f.do_step(c, t, h, fmi2True));
+        CHECK(f.get_real(c, &vr[Y], 3, y));
         t += h;
         printf("%.17g %.17g %.17g %.17g\n", t, y[0], y[1], y[2]);
     }
-    free_instance(c);
+    f.free_instance(c);
     return 0;
 }

@@ -58,40 +58,27 @@ int main(int argc, char **argv)
     double *command = calloc(n_commands + 1, sizeof *command);
     for (unsigned i = 0; i < n_commands; ++i) { at[i] = (long)read_uint(plan); command[i] = read_bits(plan); }
     fclose(plan);
-    void *lib = open_library(lib_path);
-    if (!lib) { fprintf(stderr, "cannot load %s: %s\n", lib_path, load_error()); return 3; }
-    fmi2InstantiateTYPE *instantiate = need(lib, "fmi2Instantiate");
-    fmi2SetupExperimentTYPE *setup = need(lib, "fmi2SetupExperiment");
-    fmi2EnterInitializationModeTYPE *enter = need(lib, "fmi2EnterInitializationMode");
-    fmi2ExitInitializationModeTYPE *exit_init = need(lib, "fmi2ExitInitializationMode");
-    fmi2SetRealTYPE *set_real = need(lib, "fmi2SetReal");
-    fmi2SetIntegerTYPE *set_integer = need(lib, "fmi2SetInteger");
-    fmi2SetBooleanTYPE *set_boolean = need(lib, "fmi2SetBoolean");
-    fmi2GetRealTYPE *get_real = need(lib, "fmi2GetReal");
-    fmi2DoStepTYPE *do_step = need(lib, "fmi2DoStep");
-    fmi2FreeInstanceTYPE *free_instance = need(lib, "fmi2FreeInstance");
-    static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    fmi2Component c = instantiate("drive", fmi2CoSimulation, guid, res, &cb, fmi2False, fmi2False);
-    if (!c) { fprintf(stderr, "instantiate failed\n"); return 4; }
-    CHECK(setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    fmu_t f;
+    load(&f, lib_path, res, guid, "drive");
+    fmi2Component c = f.c;
     fmi2Boolean b = parked ? fmi2True : fmi2False;
     fmi2Integer d = direction;
-    CHECK(set_boolean(c, &parked_vr, 1, &b));
-    CHECK(set_integer(c, &direction_vr, 1, &d));
-    CHECK(set_real(c, param_vr, n_params, param));
-    CHECK(enter(c)); CHECK(exit_init(c));
+    CHECK(f.set_boolean(c, &parked_vr, 1, &b));
+    CHECK(f.set_integer(c, &direction_vr, 1, &d));
+    CHECK(f.set_real(c, param_vr, n_params, param));
+    CHECK(f.enter(c)); CHECK(f.exit_init(c));
     double t = 0.0, y[16];
     for (long k = 0; k < steps; ++k) {
         for (unsigned i = 0; i < n_commands; ++i)
-            if (at[i] == k) CHECK(set_real(c, &command_vr, 1, &command[i]));
-        CHECK(do_step(c, t, h, fmi2True));
-        CHECK(get_real(c, out_vr, n_out, y));
+            if (at[i] == k) CHECK(f.set_real(c, &command_vr, 1, &command[i]));
+        CHECK(f.do_step(c, t, h, fmi2True));
+        CHECK(f.get_real(c, out_vr, n_out, y));
         t += h;
         printf("%.17g", t);
         for (unsigned i = 0; i < n_out; ++i) printf(" %.17g", y[i]);
         printf("\n");
     }
-    free_instance(c);
+    f.free_instance(c);
     free(at); free(command);
     return 0;
 }

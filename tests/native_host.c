@@ -50,39 +50,6 @@ static int python_loaded(void)
 }
 #endif
 
-typedef struct {
-    void *lib;
-    fmi2InstantiateTYPE *instantiate;
-    fmi2SetupExperimentTYPE *setup;
-    fmi2EnterInitializationModeTYPE *enter;
-    fmi2ExitInitializationModeTYPE *exit_init;
-    fmi2SetRealTYPE *set_real;
-    fmi2GetRealTYPE *get_real;
-    fmi2SetBooleanTYPE *set_boolean;
-    fmi2DoStepTYPE *do_step;
-    fmi2FreeInstanceTYPE *free_instance;
-    fmi2Component c;
-} fmu_t;
-
-static void load(fmu_t *f, const char *so, const char *resources, const char *guid, const char *name)
-{
-    static fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
-    f->lib = open_library(so);
-    if (!f->lib) { fprintf(stderr, "%s: %s\n", so, load_error()); exit(3); }
-    f->instantiate = need(f->lib, "fmi2Instantiate");
-    f->setup = need(f->lib, "fmi2SetupExperiment");
-    f->enter = need(f->lib, "fmi2EnterInitializationMode");
-    f->exit_init = need(f->lib, "fmi2ExitInitializationMode");
-    f->set_real = need(f->lib, "fmi2SetReal");
-    f->get_real = need(f->lib, "fmi2GetReal");
-    f->set_boolean = need(f->lib, "fmi2SetBoolean");
-    f->do_step = need(f->lib, "fmi2DoStep");
-    f->free_instance = need(f->lib, "fmi2FreeInstance");
-    f->c = f->instantiate(name, fmi2CoSimulation, guid, resources, &cb, fmi2False, fmi2False);
-    if (!f->c) { fprintf(stderr, "%s: instantiate failed\n", name); exit(4); }
-    if (f->setup(f->c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) exit(4);
-}
-
 #define CHECK(x) do { if ((x) > fmi2Warning) { fprintf(stderr, "failed: %s\n", #x); return 5; } } while (0)
 
 int main(int argc, char **argv)
