@@ -564,9 +564,8 @@ class DriveComponent:
         if code == kernels.DRIVE_PLANNED:
             self._record(t)
         elif code != kernels.DRIVE_DEFERRED:
-            d, t_total, v, _ = kernels.drive_run_to(float(self.out[0]), float(l_target),
-                                                    float(self.cfg[kernels.DC_V_MAX]), float(self.cfg[kernels.DC_A_MAX]))
-            a_max = float(self.cfg[kernels.DC_A_MAX])
+            v_max, a_max = float(self.cfg[kernels.DC_V_MAX]), float(self.cfg[kernels.DC_A_MAX])
+            d, t_total, v, _ = kernels.drive_run_to(float(self.out[0]), float(l_target), v_max, a_max)
             raise profile_error(code, d, t_total, v, a_max, t_start=float(t),
                                 stage=stage_times_code(d, t_total, v, a_max)[1:])
 
